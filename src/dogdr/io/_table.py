@@ -1,0 +1,207 @@
+"""Reading a numeric, comma-separated table with errors that name the file, line and column.
+
+A fast path parses the file with pandas' C engine. Only when that fails, or the result holds
+non-finite values, does a slow line-by-line pass run to find the first bad line and say
+exactly what is wrong with it. One repair is made, logged and recorded: a last line with
+fewer fields than the header (a logger stopped mid-write) is dropped.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from dogdr.errors import DataError, log_repair
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class NumericTable:
+    """A parsed table: one float64 array per column, plus where each row came from.
+
+    Attributes:
+        source: the file path, as text, for messages.
+        columns: the header names, stripped, in file order.
+        values: array (n_rows, n_columns).
+        repairs: the logged repairs made while reading.
+    """
+
+    source: str
+    columns: tuple[str, ...]
+    values: FloatArray
+    repairs: tuple[str, ...] = ()
+
+    @property
+    def n_rows(self) -> int:
+        return int(self.values.shape[0])
+
+    def has(self, name: str) -> bool:
+        return name in self.columns
+
+    def column(self, name: str) -> FloatArray:
+        if name not in self.columns:
+            raise DataError(
+                f"missing column {name!r} (header has {list(self.columns)})",
+                source=self.source,
+                line=1,
+                field=name,
+            )
+        return np.ascontiguousarray(self.values[:, self.columns.index(name)])
+
+    def check_increasing(self, name: str, *, strict: bool = True) -> FloatArray:
+        """The column ``name``, after checking that it never goes backwards.
+
+        ``strict`` also rejects a repeated value. The error names the offending line.
+        """
+        values = self.column(name)
+        steps = np.diff(values)
+        bad = steps <= 0 if strict else steps < 0
+        if bad.any():
+            row = int(np.argmax(bad)) + 1
+            problem = "goes backwards" if steps[row - 1] < 0 else "repeats"
+            raise DataError(
+                f"time {problem}: {float(values[row])!r} after {float(values[row - 1])!r}",
+                source=self.source,
+                line=self.line_of_row(row),
+                field=name,
+            )
+        return values
+
+    def line_of_row(self, row: int) -> int:
+        """The 1-based file line that holds data row ``row`` (blank lines skipped)."""
+        return _line_of_row(Path(self.source), row)
+
+
+def read_numeric_table(path: Path, *, required: Sequence[str] = ()) -> NumericTable:
+    """Parse a comma-separated numeric table with a header line.
+
+    Raises DataError for a missing or empty file, a header without data, a missing required
+    column, a non-numeric or non-finite cell, or a row with the wrong number of fields.
+    """
+    source = str(path)
+    text = _read_text(path)
+    header = _parse_header(text, source)
+    missing = [name for name in required if name not in header]
+    if missing:
+        raise DataError(
+            f"missing column(s) {missing} (header has {list(header)})", source=source, line=1
+        )
+    values = _fast_parse(text, len(header))
+    repairs: tuple[str, ...] = ()
+    if values is None:
+        values, repairs = _diagnostic_parse(text, header, source)
+    if values.shape[0] == 0:
+        raise DataError("header only: no data rows", source=source, line=2)
+    return NumericTable(source=source, columns=header, values=values, repairs=repairs)
+
+
+def _read_text(path: Path) -> str:
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError as exc:
+        raise DataError("file not found", source=str(path)) from exc
+    except OSError as exc:
+        raise DataError(f"cannot read file: {exc}", source=str(path)) from exc
+    if not raw.strip():
+        raise DataError("empty file", source=str(path), line=1)
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise DataError(f"not UTF-8 text: {exc.reason}", source=str(path), line=line) from exc
+
+
+def _parse_header(text: str, source: str) -> tuple[str, ...]:
+    first = text.lstrip("\r\n").splitlines()[0]
+    names = tuple(name.strip() for name in first.split(","))
+    if any(not name for name in names):
+        raise DataError(f"header has an empty column name: {first!r}", source=source, line=1)
+    if any(_is_number(name) for name in names):
+        raise DataError(
+            f"first line is not a header (it holds numbers): {first!r}", source=source, line=1
+        )
+    if len(set(names)) != len(names):
+        raise DataError(f"header repeats a column name: {first!r}", source=source, line=1)
+    return names
+
+
+def _fast_parse(text: str, n_columns: int) -> FloatArray | None:
+    """pandas' C parser; None when anything is off, so that the slow pass can say what."""
+    try:
+        frame = pd.read_csv(io.StringIO(text), dtype=np.float64, engine="c")
+    except (ValueError, pd.errors.ParserError):
+        return None
+    values = frame.to_numpy(dtype=np.float64)
+    if values.shape[1] != n_columns or not np.isfinite(values).all():
+        return None
+    return np.ascontiguousarray(values)
+
+
+def _diagnostic_parse(
+    text: str, header: tuple[str, ...], source: str
+) -> tuple[FloatArray, tuple[str, ...]]:
+    rows = [
+        (number, fields)
+        for number, fields in enumerate(csv.reader(io.StringIO(text)), start=1)
+        if fields and any(cell.strip() for cell in fields)
+    ][1:]
+    repairs: list[str] = []
+    if rows and len(rows[-1][1]) < len(header):
+        number, fields = rows.pop()
+        repairs.append(
+            log_repair(
+                source,
+                f"line {number}: dropped the truncated last line "
+                f"({len(fields)} of {len(header)} fields)",
+            )
+        )
+    out = np.empty((len(rows), len(header)), dtype=np.float64)
+    for index, (number, fields) in enumerate(rows):
+        out[index] = _parse_row(fields, header, source, number)
+    return out, tuple(repairs)
+
+
+def _parse_row(fields: list[str], header: tuple[str, ...], source: str, line: int) -> FloatArray:
+    if len(fields) != len(header):
+        raise DataError(
+            f"{len(fields)} fields, the header has {len(header)}", source=source, line=line
+        )
+    row = np.empty(len(header), dtype=np.float64)
+    for column, (name, cell) in enumerate(zip(header, fields, strict=True)):
+        try:
+            value = float(cell)
+        except ValueError:
+            raise DataError(
+                f"non-numeric value {cell!r}", source=source, line=line, field=name
+            ) from None
+        if not np.isfinite(value):
+            raise DataError(f"non-finite value {cell!r}", source=source, line=line, field=name)
+        row[column] = value
+    return row
+
+
+def _line_of_row(path: Path, row: int) -> int:
+    seen = -1
+    with path.open(encoding="utf-8-sig") as handle:
+        for number, line in enumerate(handle, start=1):
+            if line.strip():
+                if seen == row:
+                    return number
+                seen += 1
+    return row + 2
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

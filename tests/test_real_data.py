@@ -1,0 +1,67 @@
+"""The real DogMotion recordings in ../shared/data/ddr_real_dog (skipped when absent).
+
+Expected GNSS path lengths are the "GNSS file" column of that folder's README; the gyro
+units are DESIGN.md §2's table (traj10/11 hold both units: the explicit deg/s columns win).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from dogdr.cli import app
+from dogdr.summary import SUMMARY_KEYS
+
+README_LENGTH_M = {
+    "traj1": 76.1, "traj2": 80.4, "traj3": 41.1, "traj4": 71.9, "traj5": 110.1,
+    "traj6": 95.6, "traj7": 61.9, "traj8": 79.8, "traj9": 97.0, "traj10": 118.3,
+    "traj11": 119.5, "traj12": 100.8, "traj13": 103.9,
+}
+DESIGN_GYRO_UNIT = {
+    **{f"traj{i}": "rad/s" for i in (1, 2, 3, 4, 5, 6, 7, 8)},
+    **{f"traj{i}": "deg/s" for i in (9, 10, 11, 12, 13)},
+}
+
+
+@pytest.fixture(scope="module")
+def info_json(real_dog_dir: Path) -> list[dict[str, object]]:
+    result = CliRunner().invoke(app, ["info", str(real_dog_dir), "--json"])
+    assert result.exit_code == 0, result.output
+    start = result.stdout.index("[")
+    parsed: list[dict[str, object]] = json.loads(result.stdout[start:])
+    return parsed
+
+
+def test_info_reads_every_folder(info_json: list[dict[str, object]], real_dog_dir: Path) -> None:
+    folders = sorted(p.name for p in real_dog_dir.iterdir() if p.is_dir())
+    assert sorted(str(item["name"]) for item in info_json) == folders
+    for item in info_json:
+        assert tuple(item) == SUMMARY_KEYS
+
+
+def test_gt_lengths_match_the_readme(info_json: list[dict[str, object]]) -> None:
+    for item in info_json:
+        expected = README_LENGTH_M[str(item["name"])]
+        assert item["gt_length_m"] == pytest.approx(expected, abs=0.5), item
+
+
+def test_imu_folders_report_125_hz_and_the_design_gyro_unit(
+    info_json: list[dict[str, object]], real_dog_dir: Path
+) -> None:
+    for item in info_json:
+        name = str(item["name"])
+        has_file = (real_dog_dir / name / "imu_converted.csv").is_file()
+        assert item["has_imu"] is has_file
+        if has_file:
+            assert item["imu_rate_hz"] == pytest.approx(125.0, abs=0.5), item
+            assert item["gyro_unit"] == DESIGN_GYRO_UNIT[name], item
+            assert float(item["duration_s"]) > 20.0  # type: ignore[arg-type]
+
+
+def test_traj9_does_not_start_still(info_json: list[dict[str, object]]) -> None:
+    by_name = {item["name"]: item for item in info_json}
+    assert by_name["traj9"]["stationary_start"] is False  # |f| std 2.4 m/s² over 2 s
+    assert by_name["traj3"]["stationary_start"] is True
