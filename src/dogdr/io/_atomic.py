@@ -5,37 +5,45 @@ A crash or a kill mid-write leaves the old file (or none), never a half-written 
 
 from __future__ import annotations
 
+import io
 import os
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-
-def temporary_path(path: Path) -> Path:
-    """The temporary sibling that an atomic write of ``path`` goes through."""
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+_NEW_FILE_MODE = 0o644
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    tmp = temporary_path(path)
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder + os.replace.
+
+    The data are flushed to disk before the rename. A new file gets mode 0644; an existing
+    file keeps its mode.
+    """
+    target = Path(path)
+    mode = target.stat().st_mode & 0o777 if target.exists() else _NEW_FILE_MODE
+    descriptor, temporary = tempfile.mkstemp(
+        dir=target.parent, prefix=f".{target.name}.", suffix=".tmp"
+    )
     try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+        with os.fdopen(descriptor, "w", encoding="utf-8", newline="\n") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(temporary, mode)
+        os.replace(temporary, target)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
 
 
 def atomic_savetxt(
     path: Path, values: NDArray[np.float64], names: Sequence[str], fmt: Sequence[str]
 ) -> None:
     """A comma-separated table with a header line of ``names``, written atomically."""
-    tmp = temporary_path(path)
-    try:
-        with tmp.open("w", encoding="utf-8") as handle:
-            np.savetxt(handle, values, fmt=list(fmt), delimiter=",", header=",".join(names),
-                       comments="")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    buffer = io.StringIO()
+    np.savetxt(buffer, values, fmt=list(fmt), delimiter=",", header=",".join(names), comments="")
+    atomic_write_text(path, buffer.getvalue())

@@ -1,4 +1,7 @@
-"""Reading a numeric, comma-separated table with errors that name the file, line and column.
+"""Reading a numeric text table with errors that name the file, line and column.
+
+Comma-separated files with a header line (the IMU and GNSS CSVs), or whitespace-separated
+files with fixed column names and ``#`` comments (TUM trajectories): :class:`TableFormat`.
 
 A fast path parses the file with pandas' C engine. Only when that fails, or the result holds
 non-finite values, does a slow line-by-line pass run to find the first bad line and say
@@ -10,7 +13,7 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +27,25 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
+class TableFormat:
+    """How a table is laid out.
+
+    Attributes:
+        delimiter: the field separator; None means runs of whitespace.
+        names: the column names when the file has no header line; None means the first
+            (non-comment) line is the header.
+        comment: lines starting with this character are skipped; None means no comments.
+    """
+
+    delimiter: str | None = ","
+    names: tuple[str, ...] | None = None
+    comment: str | None = None
+
+
+CSV = TableFormat()
+
+
+@dataclass(frozen=True)
 class NumericTable:
     """A parsed table: one float64 array per column, plus where each row came from.
 
@@ -31,12 +53,14 @@ class NumericTable:
         source: the file path, as text, for messages.
         columns: the header names, stripped, in file order.
         values: array (n_rows, n_columns).
+        layout: the table's format (used to map rows back to file lines).
         repairs: the logged repairs made while reading.
     """
 
     source: str
     columns: tuple[str, ...]
     values: FloatArray
+    layout: TableFormat = CSV
     repairs: tuple[str, ...] = ()
 
     @property
@@ -76,31 +100,41 @@ class NumericTable:
         return values
 
     def line_of_row(self, row: int) -> int:
-        """The 1-based file line that holds data row ``row`` (blank lines skipped)."""
-        return _line_of_row(Path(self.source), row)
+        """The 1-based file line that holds data row ``row``."""
+        text = Path(self.source).read_text(encoding="utf-8-sig")
+        for index, (number, _) in enumerate(_data_lines(text, self.layout)):
+            if index == row:
+                return number
+        return row + 2
 
 
-def read_numeric_table(path: Path, *, required: Sequence[str] = ()) -> NumericTable:
-    """Parse a comma-separated numeric table with a header line.
+def read_numeric_table(
+    path: Path, *, required: Sequence[str] = (), layout: TableFormat = CSV
+) -> NumericTable:
+    """Parse a numeric table laid out as ``layout`` (comma-separated with a header by default).
 
     Raises DataError for a missing or empty file, a header without data, a missing required
     column, a non-numeric or non-finite cell, or a row with the wrong number of fields.
     """
     source = str(path)
     text = _read_text(path)
-    header = _parse_header(text, source)
+    header = layout.names or _parse_header(text, layout, source)
     missing = [name for name in required if name not in header]
     if missing:
         raise DataError(
             f"missing column(s) {missing} (header has {list(header)})", source=source, line=1
         )
-    values = _fast_parse(text, len(header))
+    values = _fast_parse(text, layout, len(header))
     repairs: tuple[str, ...] = ()
     if values is None:
-        values, repairs = _diagnostic_parse(text, header, source)
+        values, repairs = _diagnostic_parse(text, layout, header, source)
     if values.shape[0] == 0:
-        raise DataError("header only: no data rows", source=source, line=2)
-    return NumericTable(source=source, columns=header, values=values, repairs=repairs)
+        if layout.names is None:
+            raise DataError("header only: no data rows", source=source, line=2)
+        raise DataError("no data rows", source=source, line=1)
+    return NumericTable(
+        source=source, columns=header, values=values, layout=layout, repairs=repairs
+    )
 
 
 def _read_text(path: Path) -> str:
@@ -119,24 +153,54 @@ def _read_text(path: Path) -> str:
         raise DataError(f"not UTF-8 text: {exc.reason}", source=str(path), line=line) from exc
 
 
-def _parse_header(text: str, source: str) -> tuple[str, ...]:
-    first = text.lstrip("\r\n").splitlines()[0]
-    names = tuple(name.strip() for name in first.split(","))
+def _split(line: str, layout: TableFormat) -> list[str]:
+    if layout.delimiter is None:
+        return line.split()
+    return next(csv.reader([line], delimiter=layout.delimiter))
+
+
+def _content_lines(text: str, layout: TableFormat) -> Iterator[tuple[int, str]]:
+    """(line number, line) for every non-blank, non-comment line, header included."""
+    for number, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if stripped and not (layout.comment and stripped.startswith(layout.comment)):
+            yield number, line
+
+
+def _data_lines(text: str, layout: TableFormat) -> Iterator[tuple[int, str]]:
+    lines = _content_lines(text, layout)
+    if layout.names is None:
+        next(lines, None)
+    return lines
+
+
+def _parse_header(text: str, layout: TableFormat, source: str) -> tuple[str, ...]:
+    number, first = next(_content_lines(text, layout))
+    names = tuple(name.strip() for name in _split(first, layout))
     if any(not name for name in names):
-        raise DataError(f"header has an empty column name: {first!r}", source=source, line=1)
+        raise DataError(f"header has an empty column name: {first!r}", source=source, line=number)
     if any(_is_number(name) for name in names):
         raise DataError(
-            f"first line is not a header (it holds numbers): {first!r}", source=source, line=1
+            f"first line is not a header (it holds numbers): {first!r}",
+            source=source,
+            line=number,
         )
     if len(set(names)) != len(names):
-        raise DataError(f"header repeats a column name: {first!r}", source=source, line=1)
+        raise DataError(f"header repeats a column name: {first!r}", source=source, line=number)
     return names
 
 
-def _fast_parse(text: str, n_columns: int) -> FloatArray | None:
+def _fast_parse(text: str, layout: TableFormat, n_columns: int) -> FloatArray | None:
     """pandas' C parser; None when anything is off, so that the slow pass can say what."""
     try:
-        frame = pd.read_csv(io.StringIO(text), dtype=np.float64, engine="c")
+        frame = pd.read_csv(
+            io.StringIO(text),
+            sep=r"\s+" if layout.delimiter is None else layout.delimiter,
+            header=None if layout.names else 0,
+            comment=layout.comment,
+            dtype=np.float64,
+            engine="c",
+        )
     except (ValueError, pd.errors.ParserError):
         return None
     values = frame.to_numpy(dtype=np.float64)
@@ -146,13 +210,9 @@ def _fast_parse(text: str, n_columns: int) -> FloatArray | None:
 
 
 def _diagnostic_parse(
-    text: str, header: tuple[str, ...], source: str
+    text: str, layout: TableFormat, header: tuple[str, ...], source: str
 ) -> tuple[FloatArray, tuple[str, ...]]:
-    rows = [
-        (number, fields)
-        for number, fields in enumerate(csv.reader(io.StringIO(text)), start=1)
-        if fields and any(cell.strip() for cell in fields)
-    ][1:]
+    rows = [(number, _split(line, layout)) for number, line in _data_lines(text, layout)]
     repairs: list[str] = []
     if rows and len(rows[-1][1]) < len(header):
         number, fields = rows.pop()
@@ -186,17 +246,6 @@ def _parse_row(fields: list[str], header: tuple[str, ...], source: str, line: in
             raise DataError(f"non-finite value {cell!r}", source=source, line=line, field=name)
         row[column] = value
     return row
-
-
-def _line_of_row(path: Path, row: int) -> int:
-    seen = -1
-    with path.open(encoding="utf-8-sig") as handle:
-        for number, line in enumerate(handle, start=1):
-            if line.strip():
-                if seen == row:
-                    return number
-                seen += 1
-    return row + 2
 
 
 def _is_number(text: str) -> bool:

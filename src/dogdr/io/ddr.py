@@ -19,10 +19,12 @@ Acceleration is m/s² with gravity (z ≈ +9.8 at rest). Times in the returned r
 seconds from the first IMU sample (or the first fix for GNSS-only folders); that instant's
 Unix time is ``meta.epoch_unix_s``.
 
-GNSS epochs: the logger stamps fixes with the floor of the host time, so a fix can land on
-the previous fix's second, leaving the next second empty. A repeated stamp followed (or
-preceded) by a 2 s gap is moved into the empty second; an exact duplicate row is dropped;
-any other repeat drops the later fix. Each repair is logged and kept in ``meta.repairs``.
+GNSS epochs: ``gps_converted.csv`` stamps each fix with the host time of its NMEA line
+rounded to the nearest second (checked against traj9's ``gps.txt``); lines arrive about
+every 1.04 s, so a fix can land on the previous fix's second, leaving the next one empty.
+A repeated stamp followed (or preceded) by a 2 s gap is moved into the empty second; an
+exact duplicate row is dropped; any other repeat drops the later fix. Each repair is logged
+and kept in ``meta.repairs``.
 """
 
 from __future__ import annotations
