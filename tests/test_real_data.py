@@ -65,3 +65,13 @@ def test_traj9_does_not_start_still(info_json: list[dict[str, object]]) -> None:
     by_name = {item["name"]: item for item in info_json}
     assert by_name["traj9"]["stationary_start"] is False  # |f| std 2.4 m/s² over 2 s
     assert by_name["traj3"]["stationary_start"] is True
+
+
+def test_traj9_nmea_log_gives_the_geodetic_origin(real_dog_dir: Path) -> None:
+    from dogdr.io import load_one
+
+    rec = load_one(real_dog_dir / "traj9")
+    assert rec.meta.origin_lla is not None
+    lat, lon, _ = rec.meta.origin_lla
+    assert 32.8 < lat < 32.9 and 35.2 < lon < 35.3  # 3252.78458 N, 03516.18925 E
+    assert any("gps.txt" in repair for repair in rec.meta.repairs)  # the stray first byte

@@ -101,7 +101,7 @@ class NumericTable:
 
     def line_of_row(self, row: int) -> int:
         """The 1-based file line that holds data row ``row``."""
-        text = Path(self.source).read_text(encoding="utf-8-sig")
+        text = Path(self.source).read_text(encoding="utf-8-sig", errors="replace")
         for index, (number, _) in enumerate(_data_lines(text, self.layout)):
             if index == row:
                 return number
@@ -117,16 +117,17 @@ def read_numeric_table(
     column, a non-numeric or non-finite cell, or a row with the wrong number of fields.
     """
     source = str(path)
-    text = _read_text(path)
-    header = layout.names or _parse_header(text, layout, source)
+    raw = _read_bytes(path)
+    header = layout.names or _parse_header(raw, layout, source)
     missing = [name for name in required if name not in header]
     if missing:
         raise DataError(
             f"missing column(s) {missing} (header has {list(header)})", source=source, line=1
         )
-    values = _fast_parse(text, layout, len(header))
+    values = _fast_parse(raw, layout, len(header))
     repairs: tuple[str, ...] = ()
     if values is None:
+        text = _decode(raw, source)
         values, repairs = _diagnostic_parse(text, layout, header, source)
     if values.shape[0] == 0:
         if layout.names is None:
@@ -137,20 +138,24 @@ def read_numeric_table(
     )
 
 
-def _read_text(path: Path) -> str:
+def _read_bytes(path: Path) -> bytes:
     try:
         raw = path.read_bytes()
     except FileNotFoundError as exc:
         raise DataError("file not found", source=str(path)) from exc
     except OSError as exc:
         raise DataError(f"cannot read file: {exc}", source=str(path)) from exc
-    if not raw.strip():
+    if not raw or raw.isspace():
         raise DataError("empty file", source=str(path), line=1)
+    return raw
+
+
+def _decode(raw: bytes, source: str) -> str:
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         line = raw[: exc.start].count(b"\n") + 1
-        raise DataError(f"not UTF-8 text: {exc.reason}", source=str(path), line=line) from exc
+        raise DataError(f"not UTF-8 text: {exc.reason}", source=source, line=line) from exc
 
 
 def _split(line: str, layout: TableFormat) -> list[str]:
@@ -160,11 +165,11 @@ def _split(line: str, layout: TableFormat) -> list[str]:
 
 
 def _content_lines(text: str, layout: TableFormat) -> Iterator[tuple[int, str]]:
-    """(line number, line) for every non-blank, non-comment line, header included."""
-    for number, line in enumerate(text.splitlines(), start=1):
+    """(line number, line) for every non-blank, non-comment line, header included (lazy)."""
+    for number, line in enumerate(io.StringIO(text), start=1):
         stripped = line.strip()
         if stripped and not (layout.comment and stripped.startswith(layout.comment)):
-            yield number, line
+            yield number, line.rstrip("\r\n")
 
 
 def _data_lines(text: str, layout: TableFormat) -> Iterator[tuple[int, str]]:
@@ -174,8 +179,8 @@ def _data_lines(text: str, layout: TableFormat) -> Iterator[tuple[int, str]]:
     return lines
 
 
-def _parse_header(text: str, layout: TableFormat, source: str) -> tuple[str, ...]:
-    number, first = next(_content_lines(text, layout))
+def _parse_header(raw: bytes, layout: TableFormat, source: str) -> tuple[str, ...]:
+    number, first = _first_content_line(raw, layout, source)
     names = tuple(name.strip() for name in _split(first, layout))
     if any(not name for name in names):
         raise DataError(f"header has an empty column name: {first!r}", source=source, line=number)
@@ -190,18 +195,27 @@ def _parse_header(text: str, layout: TableFormat, source: str) -> tuple[str, ...
     return names
 
 
-def _fast_parse(text: str, layout: TableFormat, n_columns: int) -> FloatArray | None:
+def _first_content_line(raw: bytes, layout: TableFormat, source: str) -> tuple[int, str]:
+    for number, line_bytes in enumerate(io.BytesIO(raw), start=1):
+        line = _decode(line_bytes, source).lstrip("\ufeff").strip()
+        if line and not (layout.comment and line.startswith(layout.comment)):
+            return number, line
+    raise DataError("empty file", source=source, line=1)
+
+
+def _fast_parse(raw: bytes, layout: TableFormat, n_columns: int) -> FloatArray | None:
     """pandas' C parser; None when anything is off, so that the slow pass can say what."""
     try:
         frame = pd.read_csv(
-            io.StringIO(text),
+            io.BytesIO(raw),
+            encoding="utf-8-sig",
             sep=r"\s+" if layout.delimiter is None else layout.delimiter,
             header=None if layout.names else 0,
             comment=layout.comment,
             dtype=np.float64,
             engine="c",
         )
-    except (ValueError, pd.errors.ParserError):
+    except (ValueError, UnicodeDecodeError, pd.errors.ParserError):
         return None
     values = frame.to_numpy(dtype=np.float64)
     if values.shape[1] != n_columns or not np.isfinite(values).all():

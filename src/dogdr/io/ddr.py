@@ -315,7 +315,7 @@ def _origin_from_nmea(path: Path) -> tuple[tuple[float, float, float] | None, li
     except DataError as exc:
         return None, [log_repair(str(path), f"ignored the NMEA log: {exc}")]
     origin = (float(fixes.lat_deg[0]), float(fixes.lon_deg[0]), float(fixes.alt_m[0]))
-    return origin, []
+    return origin, list(fixes.repairs)
 
 
 # --- writing -----------------------------------------------------------------------------
