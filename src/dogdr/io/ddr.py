@@ -81,7 +81,8 @@ class DdrOptions:
 
 @dataclass
 class _ImuRead:
-    t_unix_s: FloatArray
+    anchor_unix_s: float  # the first stamp; times are kept relative to it for precision
+    t_rel_s: FloatArray
     acc_mps2: FloatArray
     gyr_rps: FloatArray
     gyro_unit: GyroUnit
@@ -126,14 +127,15 @@ def read_ddr_recording(folder: Path, options: DdrOptions | None = None) -> Recor
     gnss_t, gnss_pos, gnss_repairs = (
         _read_gnss_file(folder / GNSS_FILE) if (folder / GNSS_FILE).is_file() else (None, None, [])
     )
-    epoch = _epoch(imu_read, gnss_t)
+    anchor, start = _time_origin(imu_read, gnss_t)
+    epoch = anchor + start
     origin, nmea_repairs = _origin_from_nmea(folder / NMEA_FILE)
     imu = None
     repairs: list[str] = []
     extra: dict[str, Any] = {"layout": "ddr"}
     if imu_read is not None:
         imu = ImuData(
-            t_s=imu_read.t_unix_s - epoch,
+            t_s=imu_read.t_rel_s - start,
             acc_mps2=imu_read.acc_mps2,
             gyr_rps=imu_read.gyr_rps,
             source=str(folder / IMU_FILE),
@@ -142,7 +144,9 @@ def read_ddr_recording(folder: Path, options: DdrOptions | None = None) -> Recor
         extra |= imu_read.extra
     truth = None
     if gnss_t is not None and gnss_pos is not None:
-        truth = Track(t_s=gnss_t - epoch, pos_m=gnss_pos, source=str(folder / GNSS_FILE))
+        truth = Track(
+            t_s=(gnss_t - anchor) - start, pos_m=gnss_pos, source=str(folder / GNSS_FILE)
+        )
     meta = RecordingMeta(
         epoch_unix_s=epoch,
         origin_lla=origin,
@@ -163,11 +167,16 @@ def read_ddr_recording(folder: Path, options: DdrOptions | None = None) -> Recor
     )
 
 
-def _epoch(imu_read: _ImuRead | None, gnss_t: FloatArray | None) -> float:
+def _time_origin(imu_read: _ImuRead | None, gnss_t: FloatArray | None) -> tuple[float, float]:
+    """(anchor, start): Unix anchor of the relative times, and t = 0 relative to it.
+
+    Times stay relative to a file's first stamp so that 1e9-scale Unix seconds do not
+    cost precision (float64 resolves 2.4e-7 s there).
+    """
     if imu_read is not None:
-        return float(imu_read.t_unix_s[0])
+        return imu_read.anchor_unix_s, float(imu_read.t_rel_s[0])
     assert gnss_t is not None
-    return float(gnss_t[0])
+    return float(gnss_t[0]), 0.0
 
 
 def _read_imu_file(path: Path, options: DdrOptions) -> _ImuRead:
@@ -175,12 +184,13 @@ def _read_imu_file(path: Path, options: DdrOptions) -> _ImuRead:
     acc = np.column_stack([table.column(name) for name in ACC_COLUMNS])
     gyr_rps, unit, unit_source, repairs = _gyro_from_table(table, options)
     stamps = table.column(TIME_COLUMN)
-    t_unix_s, timing = _imu_times(table, stamps, options)
+    t_rel_s, timing = _imu_times(table, stamps - stamps[0], options)
     _check_acc_unit(acc, table.source)
     known = {*ACC_COLUMNS, *GYRO_COLUMNS, *GYRO_DEG_COLUMNS, TIME_COLUMN}
     timing["extra_columns"] = [name for name in table.columns if name not in known]
     return _ImuRead(
-        t_unix_s=t_unix_s,
+        anchor_unix_s=float(stamps[0]),
+        t_rel_s=t_rel_s,
         acc_mps2=acc,
         gyr_rps=gyr_rps,
         gyro_unit=unit,
@@ -212,7 +222,7 @@ def _gyro_from_table(
         repair = log_repair(
             table.source,
             "columns gyro_x..z are named as rad/s but hold deg/s (rates above 20 'rad/s'); "
-            "converted from deg/s. Pass gyro_unit='rad/s' to override.",
+            "converted from deg/s. Override with gyro_unit='rad/s' (CLI: --gyro-unit rad/s).",
         )
         return np.deg2rad(gyr), "deg/s", "detected", [repair]
     return gyr, "rad/s", "column", []
