@@ -124,3 +124,47 @@ def test_help_names_units(command: str) -> None:
         assert "[s]" in result.output
     if command == "convert":
         assert "m/s^2" in result.output and "[Hz]" in result.output
+
+
+def test_track_writes_a_track_and_a_plot(tmp_path: Path) -> None:
+    invoke("simulate", "--count", "2", "--seed", "8", "--duration-s", "40", "--out",
+           str(tmp_path / "ds"))
+    out, png = tmp_path / "track.csv", tmp_path / "track.png"
+    invoke("track", str(tmp_path / "ds" / "sim_dog_001"), "--method", "mb", "--calibration",
+           str(tmp_path / "ds" / "sim_dog_000"), "--out", str(out), "--plot", str(png))
+    from dogdr.io.export import read_track_csv
+
+    track = read_track_csv(out)
+    assert track.n_samples > 10 and np.isfinite(track.pos_m).all()
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    invoke("track", str(tmp_path / "ds" / "sim_dog_001"), "--method", "ins", "--out",
+           str(tmp_path / "ins.tum"))
+    assert len((tmp_path / "ins.tum").read_text().splitlines()) > 1000
+
+
+def test_evaluate_writes_results_table_and_figures(tmp_path: Path) -> None:
+    invoke("simulate", "--count", "3", "--seed", "9", "--duration-s", "40", "--out",
+           str(tmp_path / "ds"))
+    out = tmp_path / "eval"
+    invoke("evaluate", str(tmp_path / "ds"), "--methods", "ins,mb", "--calibrate-on",
+           "sim_dog_000", "--test", "sim_dog_001,sim_dog_002", "--alignment", "start",
+           "--alignment", "endpoint", "--out", str(out))
+    rows = json.loads((out / "results.json").read_text())
+    assert len(rows) == 2 * 2 * 2  # recordings x methods x alignments
+    from dogdr.evaluation import RESULT_KEYS
+
+    assert all(tuple(row) == RESULT_KEYS for row in rows)
+    assert {row["alignment"] for row in rows} == {"start", "endpoint"}
+    assert all(row["prmse_m"] >= 0 and row["length_gt_m"] > 10 for row in rows)
+    assert all(39.0 < row["duration_s"] <= 40.0 for row in rows)
+    markdown = (out / "results.md").read_text()
+    assert "| Trajectory | INS PRMSE [m] |" in markdown and "**mean**" in markdown
+    assert sorted(p.name for p in out.glob("*.png")) == ["sim_dog_001.png", "sim_dog_002.png"]
+
+
+def test_evaluate_unknown_recording_is_a_clear_error(tmp_path: Path) -> None:
+    invoke("simulate", "--count", "1", "--seed", "9", "--duration-s", "20", "--out",
+           str(tmp_path / "ds"))
+    result = runner.invoke(app, ["evaluate", str(tmp_path / "ds"), "--calibrate-on", "nope",
+                                 "--out", str(tmp_path / "eval")])
+    assert result.exit_code == 2 and "no recording named ['nope']" in result.output

@@ -75,3 +75,24 @@ def test_traj9_nmea_log_gives_the_geodetic_origin(real_dog_dir: Path) -> None:
     lat, lon, _ = rec.meta.origin_lla
     assert 32.8 < lat < 32.9 and 35.2 < lon < 35.3  # 3252.78458 N, 03516.18925 E
     assert any("gps.txt" in repair for repair in rec.meta.repairs)  # the stray first byte
+
+
+@pytest.fixture(scope="module")
+def real_results(real_dog_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("real_eval")
+    result = CliRunner().invoke(app, [
+        "evaluate", str(real_dog_dir), "--methods", "ins,mb", "--calibrate-on", "traj3",
+        "--alignment", "start", "--alignment", "endpoint", "--out", str(out),
+    ])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_mb_on_real_data_calibrated_on_traj3(real_results: Path, real_dog_dir: Path) -> None:
+    rows = json.loads((real_results / "results.json").read_text())
+    with_imu = {p.name for p in real_dog_dir.iterdir() if (p / "imu_converted.csv").is_file()}
+    assert {row["recording"] for row in rows} == with_imu - {"traj3"}  # k from traj3 only
+    traj9 = next(r for r in rows if r["recording"] == "traj9" and r["method"] == "mb"
+                 and r["alignment"] == "start")
+    assert traj9["ade_m"] < 0.25 * traj9["length_gt_m"]  # measured: 11.6 m of 96.6 m
+    assert (real_results / "traj9.png").is_file()

@@ -463,3 +463,12 @@ def test_frames_and_heading_convention() -> None:
     # the mount: sensor z is body −z (up), sensor x is body x up to the misalignment
     mount = _rotation(truth.quat_bs_wxyz).as_matrix()
     assert mount[2, 2] < -0.99 and mount[0, 0] > 0.99
+
+
+def test_no_stationary_start_moves_from_the_first_sample() -> None:
+    config = default_config("dog", duration_s=20.0, stationary_start_s=0.0)
+    result = simulate_with_truth(config, seed=9)
+    assert result.recording.imu is not None
+    assert np.isfinite(result.recording.imu.acc_mps2).all()
+    assert result.truth.segment_kinds[0] != "stationary"
+    assert result.truth.speed_mps[0] > 0.1

@@ -18,6 +18,7 @@ from rich.table import Table
 from dogdr import io as dio
 from dogdr.data import Recording
 from dogdr.errors import DataError
+from dogdr.metrics import Alignment
 from dogdr.summary import SUMMARY_KEYS, summarise
 
 app = typer.Typer(
@@ -95,11 +96,14 @@ def _data_errors_exit(func: F) -> F:
 
 
 def _ddr_options(
-    gyro_unit: GyroUnitChoice | None, stamp_rounding: RoundingChoice | None
+    gyro_unit: GyroUnitChoice | None,
+    stamp_rounding: RoundingChoice | None,
+    drop_nonfinite: bool = False,
 ) -> dio.DdrOptions:
     return dio.DdrOptions(
         gyro_unit=None if gyro_unit is None else gyro_unit.value,
         stamp_rounding=None if stamp_rounding is None else stamp_rounding.value,
+        drop_nonfinite_rows=drop_nonfinite,
     )
 
 
@@ -110,6 +114,10 @@ GyroUnitOption = Annotated[
 RoundingOption = Annotated[
     RoundingChoice | None,
     typer.Option(help="Force how whole-second IMU timestamps were made (floor or nearest)."),
+]
+DropOption = Annotated[
+    bool,
+    typer.Option(help="Drop IMU rows holding NaN or inf (logged) instead of failing."),
 ]
 
 
@@ -152,9 +160,10 @@ def info(
     ] = False,
     gyro_unit: GyroUnitOption = None,
     stamp_rounding: RoundingOption = None,
+    drop_nonfinite: DropOption = False,
 ) -> None:
     """Summarise recordings: duration [s], IMU rate [Hz], gyro unit, GT length [m]."""
-    recordings = dio.load(path, _ddr_options(gyro_unit, stamp_rounding))
+    recordings = dio.load(path, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
     summaries = [summarise(recording).to_json() for recording in recordings]
     if as_json:
         typer.echo(json.dumps(summaries, indent=2))
@@ -207,12 +216,13 @@ def convert(
     ] = None,
     gyro_unit: GyroUnitOption = None,
     stamp_rounding: RoundingOption = None,
+    drop_nonfinite: DropOption = False,
 ) -> None:
     """Convert recordings from any reader to dogdr's format (or the authors' layout)."""
     if columns is not None:
         recordings = [_read_generic(src, columns, acc_unit, gyr_unit, time_unit, rate_hz, gt)]
     else:
-        recordings = dio.load(src, _ddr_options(gyro_unit, stamp_rounding))
+        recordings = dio.load(src, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
     out.mkdir(parents=True, exist_ok=True)
     for recording in recordings:
         folder = dio.write(recording, out / recording.name, layout.value)
@@ -260,6 +270,104 @@ def _export_ground_truth(recordings: list[Recording], gt_out: Path) -> None:
         epoch_unix_s=recording.meta.epoch_unix_s,
     )
     console.print(f"wrote {gt_out}")
+
+
+class AlignmentChoice(StrEnum):
+    start = "start"
+    endpoint = "endpoint"
+    fit = "fit"
+
+
+def _names(text: str | None) -> list[str]:
+    return [] if not text else [name.strip() for name in text.split(",") if name.strip()]
+
+
+@app.command()
+@_data_errors_exit
+def track(
+    recording: Annotated[Path, typer.Argument(help="A recording folder (any layout).")],
+    out: Annotated[Path, typer.Option(help="Track file: .csv, .tum, .geojson or .gpx.")],
+    method: Annotated[str, typer.Option(help="Method: ins or mb.")] = "mb",
+    calibration: Annotated[
+        Path | None,
+        typer.Option(help="Recording with ground truth to calibrate on (mb: Weinberg k)."),
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Also draw the track (and any ground truth), PNG [m].")
+    ] = None,
+    gyro_unit: GyroUnitOption = None,
+    stamp_rounding: RoundingOption = None,
+    drop_nonfinite: DropOption = False,
+) -> None:
+    """Estimate the trajectory of RECORDING from its IMU alone and write it to OUT."""
+    from dogdr.evaluation import fit_methods, without_ground_truth
+    from dogdr.io.export import write_track
+    from dogdr.report import save_figure, track_figure
+
+    options = _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite)
+    rec = dio.load_one(recording, options)
+    train = [] if calibration is None else [dio.load_one(calibration, options)]
+    if method == "mb" and not train:
+        logging.getLogger("dogdr").warning(
+            "no --calibration recording: MB-DDR uses the default Weinberg k"
+        )
+    estimator = fit_methods([method], train)[0]
+    estimate = estimator.estimate(without_ground_truth(rec))
+    write_track(estimate, out, origin_lla=rec.meta.origin_lla, epoch_unix_s=rec.meta.epoch_unix_s)
+    console.print(f"wrote {out} ({estimate.n_samples} positions)")
+    if plot is not None:
+        truth = rec.ground_truth
+        angle = 0.0
+        if truth is not None:
+            from dogdr.metrics import evaluate_track
+
+            angle = evaluate_track(estimate, truth).alignment_angle_rad
+        save_figure(track_figure(truth, [(method, estimate, angle)], rec.name), plot)
+        console.print(f"wrote {plot}")
+
+
+@app.command()
+@_data_errors_exit
+def evaluate(
+    dataset: Annotated[Path, typer.Argument(help="A dataset folder of recordings.")],
+    out: Annotated[Path, typer.Option(help="Folder for results.json, results.md, PNGs.")],
+    methods: Annotated[str, typer.Option(help="Comma-separated methods: ins,mb.")] = "ins,mb",
+    calibrate_on: Annotated[
+        str, typer.Option(help="Comma-separated recordings to fit/calibrate on.")
+    ] = "",
+    test: Annotated[
+        str,
+        typer.Option(help="Comma-separated test recordings (default: all others with IMU)."),
+    ] = "",
+    alignment: Annotated[
+        list[AlignmentChoice] | None,
+        typer.Option(help="Initial-heading alignment (repeat for several): start, endpoint, fit."),
+    ] = None,
+    gyro_unit: GyroUnitOption = None,
+    stamp_rounding: RoundingOption = None,
+    drop_nonfinite: DropOption = False,
+) -> None:
+    """Fit methods on --calibrate-on, estimate every --test recording, score and plot."""
+    from dogdr.evaluation import evaluate as run_evaluation
+    from dogdr.evaluation import fit_methods, pick
+    from dogdr.report import write_results_json, write_results_markdown, write_track_figures
+
+    recordings = dio.load(dataset, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
+    calibration = pick(recordings, _names(calibrate_on))
+    test_names = _names(test) or [
+        r.name for r in recordings if r.has_imu and r.name not in _names(calibrate_on)
+    ]
+    tests = pick(recordings, test_names)
+    modes: list[Alignment] = [choice.value for choice in alignment or [AlignmentChoice.start]]
+    estimators = fit_methods(_names(methods), calibration)
+    results = run_evaluation(estimators, tests, modes)
+    out.mkdir(parents=True, exist_ok=True)
+    write_results_json(results, out / "results.json")
+    write_results_markdown(results, out / "results.md", f"dogdr evaluate {dataset.name}")
+    truths = {r.name: r.ground_truth for r in tests if r.ground_truth is not None}
+    write_track_figures(results, truths, out, modes[0])
+    console.print((out / "results.md").read_text(encoding="utf-8"), highlight=False, markup=False)
+    console.print(f"wrote {out / 'results.json'}, {out / 'results.md'} and {len(tests)} figures")
 
 
 def main() -> None:

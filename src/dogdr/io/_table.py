@@ -55,6 +55,8 @@ class NumericTable:
         values: array (n_rows, n_columns).
         layout: the table's format (used to map rows back to file lines).
         repairs: the logged repairs made while reading.
+        row_lines: the file line of each row when the slow pass ran (it may drop rows);
+            None when lines are found again on demand.
     """
 
     source: str
@@ -62,6 +64,7 @@ class NumericTable:
     values: FloatArray
     layout: TableFormat = CSV
     repairs: tuple[str, ...] = ()
+    row_lines: NDArray[np.int64] | None = None
 
     @property
     def n_rows(self) -> int:
@@ -101,6 +104,8 @@ class NumericTable:
 
     def line_of_row(self, row: int) -> int:
         """The 1-based file line that holds data row ``row``."""
+        if self.row_lines is not None:
+            return int(self.row_lines[row])
         text = Path(self.source).read_text(encoding="utf-8-sig", errors="replace")
         for index, (number, _) in enumerate(_data_lines(text, self.layout)):
             if index == row:
@@ -109,12 +114,18 @@ class NumericTable:
 
 
 def read_numeric_table(
-    path: Path, *, required: Sequence[str] = (), layout: TableFormat = CSV
+    path: Path,
+    *,
+    required: Sequence[str] = (),
+    layout: TableFormat = CSV,
+    drop_nonfinite: bool = False,
 ) -> NumericTable:
     """Parse a numeric table laid out as ``layout`` (comma-separated with a header by default).
 
     Raises DataError for a missing or empty file, a header without data, a missing required
     column, a non-numeric or non-finite cell, or a row with the wrong number of fields.
+    With ``drop_nonfinite``, rows holding NaN or inf are dropped instead (logged, with the
+    count and the first line), leaving a gap in time.
     """
     source = str(path)
     raw = _read_bytes(path)
@@ -126,15 +137,23 @@ def read_numeric_table(
         )
     values = _fast_parse(raw, layout, len(header))
     repairs: tuple[str, ...] = ()
+    row_lines = None
     if values is None:
         text = _decode(raw, source)
-        values, repairs = _diagnostic_parse(text, layout, header, source)
+        values, repairs, row_lines = _diagnostic_parse(
+            text, layout, header, source, drop_nonfinite
+        )
     if values.shape[0] == 0:
         if layout.names is None:
             raise DataError("header only: no data rows", source=source, line=2)
         raise DataError("no data rows", source=source, line=1)
     return NumericTable(
-        source=source, columns=header, values=values, layout=layout, repairs=repairs
+        source=source,
+        columns=header,
+        values=values,
+        layout=layout,
+        repairs=repairs,
+        row_lines=row_lines,
     )
 
 
@@ -224,8 +243,8 @@ def _fast_parse(raw: bytes, layout: TableFormat, n_columns: int) -> FloatArray |
 
 
 def _diagnostic_parse(
-    text: str, layout: TableFormat, header: tuple[str, ...], source: str
-) -> tuple[FloatArray, tuple[str, ...]]:
+    text: str, layout: TableFormat, header: tuple[str, ...], source: str, drop_nonfinite: bool
+) -> tuple[FloatArray, tuple[str, ...], NDArray[np.int64]]:
     rows = [(number, _split(line, layout)) for number, line in _data_lines(text, layout)]
     repairs: list[str] = []
     if rows and len(rows[-1][1]) < len(header):
@@ -239,11 +258,29 @@ def _diagnostic_parse(
         )
     out = np.empty((len(rows), len(header)), dtype=np.float64)
     for index, (number, fields) in enumerate(rows):
-        out[index] = _parse_row(fields, header, source, number)
-    return out, tuple(repairs)
+        out[index] = _parse_row(fields, header, source, number, allow_nonfinite=drop_nonfinite)
+    lines = np.array([number for number, _ in rows], dtype=np.int64)
+    finite = np.isfinite(out).all(axis=1)
+    dropped = lines[~finite]
+    if len(dropped):
+        repairs.append(
+            log_repair(
+                source,
+                f"dropped {len(dropped)} rows holding NaN or inf, the first at line "
+                f"{dropped[0]}, the last at line {dropped[-1]}",
+            )
+        )
+    return out[finite], tuple(repairs), lines[finite]
 
 
-def _parse_row(fields: list[str], header: tuple[str, ...], source: str, line: int) -> FloatArray:
+def _parse_row(
+    fields: list[str],
+    header: tuple[str, ...],
+    source: str,
+    line: int,
+    *,
+    allow_nonfinite: bool = False,
+) -> FloatArray:
     if len(fields) != len(header):
         raise DataError(
             f"{len(fields)} fields, the header has {len(header)}", source=source, line=line
@@ -256,7 +293,7 @@ def _parse_row(fields: list[str], header: tuple[str, ...], source: str, line: in
             raise DataError(
                 f"non-numeric value {cell!r}", source=source, line=line, field=name
             ) from None
-        if not np.isfinite(value):
+        if not (allow_nonfinite or np.isfinite(value)):
             raise DataError(f"non-finite value {cell!r}", source=source, line=line, field=name)
         row[column] = value
     return row

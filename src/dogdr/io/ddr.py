@@ -71,12 +71,15 @@ class DdrOptions:
         gyro_unit: force the gyro unit of the ``gyro_x..`` columns ("rad/s" or "deg/s").
         stamp_rounding: force how whole-second stamps were made ("floor" or "nearest").
         subject: "dog" or "robot".
+        drop_nonfinite_rows: drop IMU rows holding NaN or inf (logged) instead of
+            raising DataError; the estimators then bridge the gap in time.
     """
 
     nominal_rate_hz: float = DOGMOTION_RATE_HZ
     gyro_unit: GyroUnit | None = None
     stamp_rounding: StampRounding | None = None
     subject: Subject = "dog"
+    drop_nonfinite_rows: bool = False
 
 
 @dataclass
@@ -180,7 +183,9 @@ def _time_origin(imu_read: _ImuRead | None, gnss_t: FloatArray | None) -> tuple[
 
 
 def _read_imu_file(path: Path, options: DdrOptions) -> _ImuRead:
-    table = read_numeric_table(path, required=(*ACC_COLUMNS, TIME_COLUMN))
+    table = read_numeric_table(
+        path, required=(*ACC_COLUMNS, TIME_COLUMN), drop_nonfinite=options.drop_nonfinite_rows
+    )
     acc = np.column_stack([table.column(name) for name in ACC_COLUMNS])
     gyr_rps, unit, unit_source, repairs = _gyro_from_table(table, options)
     stamps = table.column(TIME_COLUMN)

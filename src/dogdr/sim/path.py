@@ -174,7 +174,10 @@ def _draw_segments(
     path: PathParams,
 ) -> list[_Segment]:
     weights = np.asarray(path.kind_weights, dtype=np.float64)
-    segments = [_Segment("stationary", stationary_s, 0.0, 0.0, 0.0, 0.0, 0.0)]
+    # no zero-length segment: without a stationary start the first move holds from t = 0
+    segments = (
+        [_Segment("stationary", stationary_s, 0.0, 0.0, 0.0, 0.0, 0.0)] if stationary_s > 0 else []
+    )
     elapsed = stationary_s
     previous = "stationary"
     while elapsed < duration_s:

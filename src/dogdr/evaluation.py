@@ -1,0 +1,121 @@
+"""Evaluate methods on a dataset: fit on calibration recordings, estimate the test ones,
+score every (recording, method, alignment) with :func:`dogdr.metrics.evaluate_track`.
+
+Estimators see only the IMU of a test recording; its ground truth is used by the metrics
+alone (and there only for the documented initial alignment, DESIGN.md §4).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from dogdr.data import Recording, RecordingMeta, Track
+from dogdr.errors import DataError
+from dogdr.methods import Estimator, create
+from dogdr.metrics import Alignment, TrajectoryMetrics, evaluate_track
+
+logger = logging.getLogger("dogdr")
+
+RESULT_KEYS = (
+    "recording",
+    "method",
+    "alignment",
+    "prmse_m",
+    "prmse_pct",
+    "ade_m",
+    "ade_pct",
+    "fde_m",
+    "length_gt_m",
+    "length_est_m",
+    "duration_s",
+)
+
+
+@dataclass(frozen=True)
+class MethodResult:
+    """One method on one recording: its track and its metrics per alignment mode."""
+
+    recording: str
+    method: str
+    track: Track
+    metrics: dict[Alignment, TrajectoryMetrics]
+    estimate_s: float
+
+    def rows(self) -> list[dict[str, Any]]:
+        """One results.json object per alignment mode, with exactly :data:`RESULT_KEYS`."""
+        return [
+            {
+                "recording": self.recording,
+                "method": self.method,
+                "alignment": mode,
+                "prmse_m": m.prmse_m,
+                "prmse_pct": m.prmse_pct,
+                "ade_m": m.ade_m,
+                "ade_pct": m.ade_pct,
+                "fde_m": m.fde_m,
+                "length_gt_m": m.length_gt_m,
+                "length_est_m": m.length_est_m,
+                "duration_s": m.duration_s,
+            }
+            for mode, m in self.metrics.items()
+        ]
+
+
+def without_ground_truth(recording: Recording) -> Recording:
+    """The recording as an estimator may see it at test time: IMU only."""
+    meta = RecordingMeta(
+        epoch_unix_s=recording.meta.epoch_unix_s,
+        origin_lla=recording.meta.origin_lla,
+        gyro_unit=recording.meta.gyro_unit,
+        gyro_unit_source=recording.meta.gyro_unit_source,
+        source=recording.meta.source,
+        repairs=recording.meta.repairs,
+    )
+    return Recording(
+        name=recording.name,
+        imu=recording.imu,
+        ground_truth=None,
+        nominal_rate_hz=recording.nominal_rate_hz,
+        subject=recording.subject,
+        meta=meta,
+    )
+
+
+def fit_methods(methods: Sequence[str], calibration: Sequence[Recording]) -> list[Estimator]:
+    """Build each named method and fit it on the calibration recordings."""
+    return [create(name).fit(list(calibration)) for name in methods]
+
+
+def evaluate(
+    estimators: Sequence[Estimator],
+    test: Sequence[Recording],
+    alignments: Sequence[Alignment] = ("start",),
+) -> list[MethodResult]:
+    """Every estimator on every test recording, scored under every alignment mode."""
+    results = []
+    for recording in test:
+        if recording.ground_truth is None:
+            raise DataError("a test recording needs ground truth", source=recording.meta.source)
+        for estimator in estimators:
+            start = time.perf_counter()
+            track = estimator.estimate(without_ground_truth(recording))
+            elapsed = time.perf_counter() - start
+            metrics = {
+                mode: evaluate_track(track, recording.ground_truth, alignment=mode)
+                for mode in alignments
+            }
+            results.append(MethodResult(recording.name, estimator.name, track, metrics, elapsed))
+    return results
+
+
+def pick(recordings: Sequence[Recording], names: Sequence[str]) -> list[Recording]:
+    """The recordings called ``names``, in that order; an unknown name is a DataError."""
+    by_name = {recording.name: recording for recording in recordings}
+    missing = [name for name in names if name not in by_name]
+    if missing:
+        raise DataError(f"no recording named {missing}; have {sorted(by_name)}", field="names")
+    return [by_name[name] for name in names]
