@@ -85,3 +85,17 @@ def test_heading_error_is_bounded_on_the_simulator(errors: SensorErrors, bound_d
     error = np.rad2deg(np.angle(np.exp(1j * ((psi - psi[0]) - (truth - truth[0])))))
     moving = result.truth.speed_mps > 0.2
     assert np.max(np.abs(error[moving])) < bound_deg
+
+
+def test_heading_pass_equals_unwrapped_quaternion_heading(
+    walk: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> None:
+    from dogdr.ahrs import madgwick_heading_rad
+
+    t, gyr, acc = walk
+    q0 = np.array([0.0, 1.0, 0.0, 0.0])
+    expected = heading_ned_rad(madgwick(t, gyr, acc, q0))
+    np.testing.assert_allclose(madgwick_heading_rad(t, gyr, acc, q0), expected, atol=1e-12)
+    at = np.array([0, 0, 17, 500, 9999])
+    np.testing.assert_allclose(madgwick_heading_rad(t, gyr, acc, q0, at=at), expected[at],
+                               atol=1e-12)

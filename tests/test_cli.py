@@ -168,3 +168,10 @@ def test_evaluate_unknown_recording_is_a_clear_error(tmp_path: Path) -> None:
     result = runner.invoke(app, ["evaluate", str(tmp_path / "ds"), "--calibrate-on", "nope",
                                  "--out", str(tmp_path / "eval")])
     assert result.exit_code == 2 and "no recording named ['nope']" in result.output
+
+
+def test_track_without_calibration_uses_the_default_k(tmp_path: Path) -> None:
+    invoke("simulate", "--count", "1", "--seed", "2", "--duration-s", "20", "--out",
+           str(tmp_path / "ds"))
+    invoke("track", str(tmp_path / "ds" / "sim_dog_000"), "--out", str(tmp_path / "t.geojson"))
+    assert json.loads((tmp_path / "t.geojson").read_text())["type"] == "FeatureCollection"

@@ -170,3 +170,10 @@ def test_nan_burst_dropped_on_request_and_bridged(
     assert np.max(np.diff(rec.imu.t_s)) == pytest.approx(41 / 125.0, abs=1e-5)
     track = MbEstimator().estimate(rec)
     assert np.isfinite(track.pos_m).all() and track.n_samples > 10
+
+
+def test_fit_without_recordings_keeps_the_preset_k() -> None:
+    assert MbEstimator().fit([]).settings.weinberg_k == 0.25
+    authors = create("mb-authors")
+    assert authors.name == "mb-authors"
+    assert isinstance(authors, MbEstimator) and authors.settings.fixed_height_mps2 == 10.5

@@ -40,17 +40,20 @@ def _madgwick_step_py(
     q: FloatArray, gx: float, gy: float, gz: float, ax: float, ay: float, az: float,
     beta: float, dt: float,
 ) -> None:
-    """One Madgwick update of q = [w, x, y, z] in place (module docstring equations)."""
+    """One Madgwick update of the unit quaternion q = [w, x, y, z] in place.
+
+    The module docstring's equations; q must be normalised on entry (every update leaves it
+    so, and both entry points normalise q0).
+    """
     w, x, y, z = q[0], q[1], q[2], q[3]
-    qn = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / qn, x / qn, y / qn, z / qn
     dw = 0.5 * (-x * gx - y * gy - z * gz)
     dx = 0.5 * (w * gx + y * gz - z * gy)
     dy = 0.5 * (w * gy - x * gz + z * gx)
     dz = 0.5 * (w * gz + x * gy - y * gx)
-    an = math.sqrt(ax * ax + ay * ay + az * az)
-    if an > 0.0:
-        ax, ay, az = ax / an, ay / an, az / an
+    an2 = ax * ax + ay * ay + az * az
+    if an2 > 0.0:
+        inv = 1.0 / math.sqrt(an2)
+        ax, ay, az = ax * inv, ay * inv, az * inv
         f0 = 2.0 * (x * z - w * y) - ax
         f1 = 2.0 * (w * x + y * z) - ay
         f2 = 2.0 * (0.5 - x * x - y * y) - az
@@ -59,15 +62,16 @@ def _madgwick_step_py(
             g1 = 2.0 * z * f0 + 2.0 * w * f1 - 4.0 * x * f2
             g2 = -2.0 * w * f0 + 2.0 * z * f1 - 4.0 * y * f2
             g3 = 2.0 * x * f0 + 2.0 * y * f1
-            gn = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2 + g3 * g3)
-            if gn > 0.0:
-                dw -= beta * g0 / gn
-                dx -= beta * g1 / gn
-                dy -= beta * g2 / gn
-                dz -= beta * g3 / gn
+            gn2 = g0 * g0 + g1 * g1 + g2 * g2 + g3 * g3
+            if gn2 > 0.0:
+                inv = beta / math.sqrt(gn2)
+                dw -= g0 * inv
+                dx -= g1 * inv
+                dy -= g2 * inv
+                dz -= g3 * inv
     w, x, y, z = w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt
-    qn = math.sqrt(w * w + x * x + y * y + z * z)
-    q[0], q[1], q[2], q[3] = w / qn, x / qn, y / qn, z / qn
+    inv = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+    q[0], q[1], q[2], q[3] = w * inv, x * inv, y * inv, z * inv
 
 
 def _madgwick_batch_py(
@@ -84,8 +88,38 @@ def _madgwick_batch_py(
     return out
 
 
+def _yaw_up_py(q: FloatArray) -> float:
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _madgwick_heading_py(
+    gyr: FloatArray, acc: FloatArray, dt: FloatArray, q0: FloatArray, beta: float,
+    at: NDArray[np.intp],
+) -> FloatArray:
+    """The same filter, keeping only the NED heading −ψ_up at the increasing indices ``at``."""
+    out = np.empty(at.shape[0])
+    q = q0.copy()
+    j = 0
+    while j < at.shape[0] and at[j] == 0:
+        out[j] = -_yaw_up(q)
+        j += 1
+    for k in range(1, gyr.shape[0]):
+        if j == at.shape[0]:
+            break
+        _madgwick_step(
+            q, gyr[k, 0], gyr[k, 1], gyr[k, 2], acc[k, 0], acc[k, 1], acc[k, 2], beta, dt[k]
+        )
+        while j < at.shape[0] and at[j] == k:
+            out[j] = -_yaw_up(q)
+            j += 1
+    return out
+
+
 _madgwick_step = cast(Any, numba.njit(cache=True, nogil=True)(_madgwick_step_py))
 _madgwick_batch = cast(Any, numba.njit(cache=True, nogil=True)(_madgwick_batch_py))
+_yaw_up = cast(Any, numba.njit(cache=True, nogil=True)(_yaw_up_py))
+_madgwick_heading = cast(Any, numba.njit(cache=True, nogil=True)(_madgwick_heading_py))
 
 
 def _time_steps_s(t_s: FloatArray) -> FloatArray:
@@ -109,6 +143,32 @@ def madgwick(
     gyr = np.ascontiguousarray(gyr_rps, dtype=np.float64)
     acc = np.ascontiguousarray(acc_mps2, dtype=np.float64)
     return cast(FloatArray, _madgwick_batch(gyr, acc, _time_steps_s(t_s), q0, float(beta)))
+
+
+def madgwick_heading_rad(
+    t_s: FloatArray,
+    gyr_rps: FloatArray,
+    acc_mps2: FloatArray,
+    q0_wxyz: FloatArray,
+    beta: float = DEFAULT_BETA,
+    at: NDArray[np.intp] | None = None,
+) -> FloatArray:
+    """NED heading (rad, wrapped to (−π, π]) of :func:`madgwick`'s orientations, in one pass.
+
+    Only at the sample indices ``at`` (sorted) when given, else at every sample; equal to
+    ``heading_ned_rad(madgwick(...))[at]`` without the (N, 4) array, and the filter stops
+    after the last index.
+    """
+    q0 = np.asarray(q0_wxyz, dtype=np.float64)
+    q0 = q0 / np.linalg.norm(q0)
+    gyr = np.ascontiguousarray(gyr_rps, dtype=np.float64)
+    acc = np.ascontiguousarray(acc_mps2, dtype=np.float64)
+    index = np.arange(len(gyr), dtype=np.intp) if at is None else np.asarray(at, dtype=np.intp)
+    if len(index) > 1 and np.any(np.diff(index) < 0):
+        raise ValueError("indices must be sorted")
+    return cast(
+        FloatArray, _madgwick_heading(gyr, acc, _time_steps_s(t_s), q0, float(beta), index)
+    )
 
 
 @dataclass(frozen=True)

@@ -114,13 +114,7 @@ class Calibration:
 
     def corrected(self, imu: ImuData) -> ImuData:
         """The IMU with both biases removed: ω − b_ω, f − b_a."""
-        return ImuData(
-            t_s=imu.t_s,
-            acc_mps2=imu.acc_mps2 - self.acc_bias_mps2,
-            gyr_rps=imu.gyr_rps - self.gyr_bias_rps,
-            mag_ut=imu.mag_ut,
-            source=imu.source,
-        )
+        return imu.offset(self.acc_bias_mps2, self.gyr_bias_rps)
 
 
 def roll_pitch_from_gravity(mean_f_mps2: FloatArray) -> tuple[float, float]:

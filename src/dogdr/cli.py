@@ -287,7 +287,7 @@ def _names(text: str | None) -> list[str]:
 def track(
     recording: Annotated[Path, typer.Argument(help="A recording folder (any layout).")],
     out: Annotated[Path, typer.Option(help="Track file: .csv, .tum, .geojson or .gpx.")],
-    method: Annotated[str, typer.Option(help="Method: ins or mb.")] = "mb",
+    method: Annotated[str, typer.Option(help="Method: ins, mb or mb-authors.")] = "mb",
     calibration: Annotated[
         Path | None,
         typer.Option(help="Recording with ground truth to calibrate on (mb: Weinberg k)."),
@@ -307,7 +307,7 @@ def track(
     options = _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite)
     rec = dio.load_one(recording, options)
     train = [] if calibration is None else [dio.load_one(calibration, options)]
-    if method == "mb" and not train:
+    if method.startswith("mb") and not train:
         logging.getLogger("dogdr").warning(
             "no --calibration recording: MB-DDR uses the default Weinberg k"
         )
@@ -331,7 +331,9 @@ def track(
 def evaluate(
     dataset: Annotated[Path, typer.Argument(help="A dataset folder of recordings.")],
     out: Annotated[Path, typer.Option(help="Folder for results.json, results.md, PNGs.")],
-    methods: Annotated[str, typer.Option(help="Comma-separated methods: ins,mb.")] = "ins,mb",
+    methods: Annotated[
+        str, typer.Option(help="Comma-separated methods: ins, mb, mb-authors.")
+    ] = "ins,mb",
     calibrate_on: Annotated[
         str, typer.Option(help="Comma-separated recordings to fit/calibrate on.")
     ] = "",

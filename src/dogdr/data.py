@@ -13,6 +13,7 @@ before they build these objects).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -113,7 +114,7 @@ class ImuData:
     def duration_s(self) -> float:
         return float(self.t_s[-1] - self.t_s[0])
 
-    @property
+    @cached_property
     def rate_hz(self) -> float:
         """Sample rate estimated as 1 / median sample interval (NaN-free; 0 for one sample)."""
         if self.n_samples < 2:
@@ -126,6 +127,21 @@ class ImuData:
         if self.n_samples < 3:
             return 0.0
         return float(np.std(np.diff(self.t_s)))
+
+    def offset(self, acc_bias_mps2: FloatArray, gyr_bias_rps: FloatArray) -> ImuData:
+        """A new ImuData with f − b_a and ω − b_ω (finite biases keep it valid: no re-check)."""
+        if not (np.isfinite(acc_bias_mps2).all() and np.isfinite(gyr_bias_rps).all()):
+            raise DataError("non-finite bias", source=self.source, field="bias")
+        corrected = object.__new__(ImuData)
+        for name, value in (
+            ("t_s", self.t_s),
+            ("acc_mps2", self.acc_mps2 - acc_bias_mps2),
+            ("gyr_rps", self.gyr_rps - gyr_bias_rps),
+            ("mag_ut", self.mag_ut),
+            ("source", self.source),
+        ):
+            object.__setattr__(corrected, name, value)
+        return corrected
 
     def select(self, index: slice | NDArray[np.bool_] | NDArray[np.int64]) -> ImuData:
         """A new ImuData holding the samples picked by ``index``."""

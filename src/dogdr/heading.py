@@ -21,7 +21,7 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import NDArray
 
-from dogdr.ahrs import DEFAULT_BETA, heading_ned_rad, madgwick, ned_to_up_quat
+from dogdr.ahrs import DEFAULT_BETA, heading_ned_rad, madgwick_heading_rad, ned_to_up_quat
 from dogdr.calib import Calibration
 from dogdr.data import ImuData
 from dogdr.errors import DataError
@@ -39,10 +39,10 @@ IMUFUSION_ACC_REJECTION_DEG = 10.0
 def heading_madgwick(
     imu: ImuData, calibration: Calibration, beta: float = DEFAULT_BETA
 ) -> FloatArray:
-    """NED heading at every sample from Madgwick's filter (rad, starts at 0)."""
+    """NED heading at every sample from Madgwick's filter (rad, unwrapped, starts at 0)."""
     q0 = ned_to_up_quat(calibration.quat_ns_wxyz)
-    quats = madgwick(imu.t_s, imu.gyr_rps, imu.acc_mps2, q0, beta)
-    return _from_zero(np.unwrap(heading_ned_rad(quats)))
+    psi = madgwick_heading_rad(imu.t_s, imu.gyr_rps, imu.acc_mps2, q0, beta)
+    return _from_zero(np.unwrap(psi))
 
 
 def heading_gyro_z(imu: ImuData, calibration: Calibration) -> FloatArray:
@@ -96,6 +96,27 @@ def heading(
     if source == "imufusion":
         return heading_imufusion(imu, calibration)
     raise DataError(f"unknown heading source {source!r}: one of {HEADING_SOURCES}", field="heading")
+
+
+def heading_at(
+    imu: ImuData,
+    calibration: Calibration,
+    source: HeadingSource,
+    at: NDArray[np.intp],
+    beta: float = DEFAULT_BETA,
+) -> FloatArray:
+    """The heading of :func:`heading` at the sorted sample indices ``at`` only (rad).
+
+    Madgwick's filter then runs to the last index and evaluates the heading there alone
+    (the step-based methods need it only at the steps); angles may differ from
+    :func:`heading` by multiples of 2π.
+    """
+    if source != "madgwick":
+        return heading(imu, calibration, source, beta)[at]
+    q0 = ned_to_up_quat(calibration.quat_ns_wxyz)
+    points = np.concatenate([[0], at]).astype(np.intp)
+    psi = madgwick_heading_rad(imu.t_s, imu.gyr_rps, imu.acc_mps2, q0, beta, points)
+    return np.asarray(psi[1:] - psi[0])
 
 
 def _from_zero(psi_rad: FloatArray) -> FloatArray:

@@ -21,10 +21,11 @@ MIN_SATURATION_RUN = 3
 
 
 def _runs_at_extreme(values: NDArray[np.float64], min_run: int) -> int:
-    extreme = float(np.max(np.abs(values)))
+    extreme = max(float(values.max()), -float(values.min()))
     if extreme == 0.0:
         return 0
-    at_extreme = np.abs(values) >= extreme * (1.0 - 1e-9)
+    level = extreme * (1.0 - 1e-9)
+    at_extreme = (values >= level) | (values <= -level)
     edges = np.diff(np.concatenate([[0], at_extreme.astype(np.int8), [0]]))
     starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
     lengths = stops - starts

@@ -25,7 +25,13 @@ from dogdr.io._atomic import atomic_write_bytes, atomic_write_text
 from dogdr.metrics import Alignment, apply_alignment, match_tracks
 
 OFF_SCALE_FACTOR = 3.0
-METHOD_LABELS = {"ins": "INS", "mb": "MB-DDR", "dl1": "DL1-DDR", "dl2": "DL2-DDR"}
+METHOD_LABELS = {
+    "ins": "INS",
+    "mb": "MB-DDR",
+    "mb-authors": "MB-DDR (authors' code)",
+    "dl1": "DL1-DDR",
+    "dl2": "DL2-DDR",
+}
 
 
 def result_rows(results: Sequence[MethodResult]) -> list[dict[str, Any]]:

@@ -147,10 +147,9 @@ class InsSettings:
 class InsEstimator:
     """Strapdown INS as an estimator; ``fit`` has nothing to learn."""
 
-    name = "ins"
-
     def __init__(self, settings: InsSettings | None = None) -> None:
         self.settings = settings or InsSettings()
+        self.name = "ins"
 
     def fit(self, train: Sequence[Recording]) -> Self:
         return self

@@ -36,7 +36,7 @@ from dogdr.ahrs import DEFAULT_BETA
 from dogdr.calib import Calibration, CalibrationSettings, calibrate
 from dogdr.data import ImuData, Recording, Track
 from dogdr.errors import DataError
-from dogdr.heading import HeadingSource, heading
+from dogdr.heading import HeadingSource, heading_at
 from dogdr.methods import register
 from dogdr.quality import warn_if_saturated
 
@@ -99,7 +99,7 @@ class Steps:
 
 def specific_force_magnitude(acc_mps2: FloatArray) -> FloatArray:
     """|f_k| = sqrt(f_x² + f_y² + f_z²), m/s²."""
-    return np.asarray(np.linalg.norm(acc_mps2, axis=1))
+    return np.asarray(np.sqrt(np.einsum("ij,ij->i", acc_mps2, acc_mps2)), dtype=np.float64)
 
 
 def moving_average(signal: FloatArray, window: int) -> FloatArray:
@@ -159,8 +159,9 @@ def integrate_steps(step_m: FloatArray, heading_rad: FloatArray) -> FloatArray:
 
 
 def step_track(imu: ImuData, steps: Steps, step_m: FloatArray, psi_rad: FloatArray) -> Track:
-    """Positions at the first sample, at each step's peak, and held to the last sample."""
-    positions = integrate_steps(step_m, psi_rad[steps.peaks])
+    """Positions at the first sample, at each step's peak (heading ``psi_rad`` per step),
+    and held to the last sample."""
+    positions = integrate_steps(step_m, psi_rad)
     times = np.concatenate([[imu.t_s[0]], imu.t_s[steps.peaks]])
     if len(steps.peaks) and steps.peaks[0] == 0:  # a peak on sample 0 cannot move yet
         times, positions = times[1:], positions[1:]
@@ -179,10 +180,9 @@ def _require_imu(recording: Recording) -> ImuData:
 class MbEstimator:
     """MB-DDR as an estimator: ``fit`` calibrates k, ``estimate`` gives the step track."""
 
-    name = "mb"
-
-    def __init__(self, settings: MbSettings | None = None) -> None:
+    def __init__(self, settings: MbSettings | None = None, name: str = "mb") -> None:
         self.settings = settings or MbSettings()
+        self.name = name
 
     def _prepare(self, imu: ImuData) -> tuple[ImuData, Calibration, Steps]:
         warn_if_saturated(imu)
@@ -191,7 +191,12 @@ class MbEstimator:
         return corrected, calibration, detect_steps(corrected, self.settings)
 
     def fit(self, train: Sequence[Recording]) -> Self:
-        """k = Σ L_r D_r / Σ D_r² over recordings with ground truth (least squares on length)."""
+        """k = Σ L_r D_r / Σ D_r² over recordings with ground truth (least squares on length).
+
+        With no recordings, k stays as set (the preset's value).
+        """
+        if not train:
+            return self
         lengths, sums = [], []
         for recording in train:
             if recording.ground_truth is None:
@@ -216,7 +221,9 @@ class MbEstimator:
             logger.warning(
                 "%s: no steps detected; the estimate stays at the start", imu.source
             )
-        psi = heading(corrected, calibration, self.settings.heading, self.settings.madgwick_beta)
+        psi = heading_at(
+            corrected, calibration, self.settings.heading, steps.peaks, self.settings.madgwick_beta
+        )
         step_m = weinberg_length_m(steps.weinberg_d, self.settings.weinberg_k)
         return step_track(imu, steps, step_m, psi)
 
@@ -230,3 +237,4 @@ def _truth_length_in_imu_span(recording: Recording) -> float:
 
 
 register("mb", MbEstimator)
+register("mb-authors", lambda: MbEstimator(MbSettings.authors(), name="mb-authors"))
