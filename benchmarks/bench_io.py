@@ -16,18 +16,9 @@ from pathlib import Path
 
 import pandas as pd
 
+from _timing import best_time_s
 from dogdr.io.ddr import GNSS_FILE, IMU_FILE, read_ddr_recording, write_ddr_recording
 from dogdr.sim import default_config, simulate
-
-
-def best_of(repeats: int, func: object) -> float:
-    assert callable(func)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> None:
@@ -41,9 +32,9 @@ def main() -> None:
     sim_s = time.perf_counter() - start
     with tempfile.TemporaryDirectory() as tmp:
         folder = write_ddr_recording(recording, Path(tmp) / "traj1")
-        dogdr_s = best_of(3, lambda: read_ddr_recording(folder))
-        pandas_s = best_of(
-            3, lambda: (pd.read_csv(folder / IMU_FILE), pd.read_csv(folder / GNSS_FILE))
+        dogdr_s = best_time_s(lambda: read_ddr_recording(folder), 3)
+        pandas_s = best_time_s(
+            lambda: (pd.read_csv(folder / IMU_FILE), pd.read_csv(folder / GNSS_FILE)), 3
         )
     n = recording.imu.n_samples if recording.imu else 0
     per_hour = 1.0 / args.hours

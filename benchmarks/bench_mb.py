@@ -13,23 +13,13 @@ ratios; the last line is machine-readable.
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
 
 import numpy as np
 
+from _timing import best_time_s
 from dogdr.data import ImuData, Recording
 from dogdr.methods.mb import MbEstimator
 from dogdr.sim import default_config, simulate
-
-
-def best_time_s(func: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def ahrs_loop(imu: ImuData, n: int) -> None:

@@ -8,7 +8,7 @@ from collections.abc import Callable
 from enum import StrEnum
 from functools import wraps
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any, Literal, TypeVar
 
 import typer
 from rich.console import Console
@@ -16,8 +16,10 @@ from rich.logging import RichHandler
 from rich.table import Table
 
 from dogdr import io as dio
-from dogdr.data import Recording
+from dogdr.data import Recording, Subject
 from dogdr.errors import DataError
+from dogdr.io.timing import StampRounding
+from dogdr.io.units import AccUnit, GyroUnit, TimeUnit
 from dogdr.metrics import Alignment
 from dogdr.summary import SUMMARY_KEYS, summarise
 
@@ -31,44 +33,6 @@ app = typer.Typer(
 console = Console()
 err_console = Console(stderr=True)
 F = TypeVar("F", bound=Callable[..., Any])
-
-
-class SubjectChoice(StrEnum):
-    dog = "dog"
-    robot = "robot"
-
-
-class LayoutChoice(StrEnum):
-    dogdr = "dogdr"
-    ddr = "ddr"
-
-
-class NoiseChoice(StrEnum):
-    paper = "paper"
-    none = "none"
-
-
-class GyroUnitChoice(StrEnum):
-    rad_s = "rad/s"
-    deg_s = "deg/s"
-
-
-class AccUnitChoice(StrEnum):
-    mps2 = "m/s^2"
-    g = "g"
-
-
-class TimeUnitChoice(StrEnum):
-    s = "s"
-    ms = "ms"
-    us = "us"
-    ns = "ns"
-    sample_index = "index"
-
-
-class RoundingChoice(StrEnum):
-    floor = "floor"
-    nearest = "nearest"
 
 
 def _setup_logging() -> None:
@@ -96,23 +60,21 @@ def _data_errors_exit(func: F) -> F:
 
 
 def _ddr_options(
-    gyro_unit: GyroUnitChoice | None,
-    stamp_rounding: RoundingChoice | None,
+    gyro_unit: GyroUnit | None,
+    stamp_rounding: StampRounding | None,
     drop_nonfinite: bool = False,
 ) -> dio.DdrOptions:
     return dio.DdrOptions(
-        gyro_unit=None if gyro_unit is None else gyro_unit.value,
-        stamp_rounding=None if stamp_rounding is None else stamp_rounding.value,
-        drop_nonfinite_rows=drop_nonfinite,
+        gyro_unit=gyro_unit, stamp_rounding=stamp_rounding, drop_nonfinite_rows=drop_nonfinite
     )
 
 
 GyroUnitOption = Annotated[
-    GyroUnitChoice | None,
+    GyroUnit | None,
     typer.Option(help="Force the gyro unit of DogMotion 'gyro_x..' columns (rad/s or deg/s)."),
 ]
 RoundingOption = Annotated[
-    RoundingChoice | None,
+    StampRounding | None,
     typer.Option(help="Force how whole-second IMU timestamps were made (floor or nearest)."),
 ]
 DropOption = Annotated[
@@ -125,29 +87,30 @@ DropOption = Annotated[
 @_data_errors_exit
 def simulate(
     out: Annotated[Path, typer.Option(help="Folder to write the recordings into.")],
-    subject: Annotated[SubjectChoice, typer.Option(help="Simulated subject.")] = SubjectChoice.dog,
+    subject: Annotated[Subject, typer.Option(help="Simulated subject.")] = "dog",
     count: Annotated[int, typer.Option(min=1, help="Number of recordings.")] = 1,
     seed: Annotated[int, typer.Option(help="Seed of the dataset (integer).")] = 0,
     duration_s: Annotated[
         float, typer.Option("--duration-s", min=5.0, help="Duration of each recording [s].")
     ] = 120.0,
     layout: Annotated[
-        LayoutChoice, typer.Option(help="dogdr's own format or the authors' DogMotion layout.")
-    ] = LayoutChoice.dogdr,
+        dio.Layout, typer.Option(help="dogdr's own format or the authors' DogMotion layout.")
+    ] = "dogdr",
     noise: Annotated[
-        NoiseChoice, typer.Option(help="Sensor errors: the paper's spec table, or none.")
-    ] = NoiseChoice.paper,
+        Literal["paper", "none"],
+        typer.Option(help="Sensor errors: the paper's spec table, or none."),
+    ] = "paper",
 ) -> None:
     """Simulate recordings with exact ground truth and write them to OUT."""
     from dogdr.sim import SensorErrors, simulate_dataset
 
-    errors = SensorErrors.paper() if noise is NoiseChoice.paper else SensorErrors.noise_free()
+    errors = SensorErrors.paper() if noise == "paper" else SensorErrors.noise_free()
     recordings = simulate_dataset(
-        subject.value, count, seed, duration_s=duration_s, sensor_errors=errors
+        subject, count, seed, duration_s=duration_s, sensor_errors=errors
     )
     out.mkdir(parents=True, exist_ok=True)
     for recording in recordings:
-        folder = dio.write(recording, out / recording.name, layout.value)
+        folder = dio.write(recording, out / recording.name, layout)
         console.print(f"wrote {folder}")
 
 
@@ -188,21 +151,21 @@ def convert(
     src: Annotated[Path, typer.Argument(help="Recording, dataset folder, NMEA log or IMU CSV.")],
     out: Annotated[Path, typer.Argument(help="Output folder (one sub-folder per recording).")],
     layout: Annotated[
-        LayoutChoice, typer.Option(help="Write dogdr's own format or the authors' layout.")
-    ] = LayoutChoice.dogdr,
+        dio.Layout, typer.Option(help="Write dogdr's own format or the authors' layout.")
+    ] = "dogdr",
     columns: Annotated[
         str | None,
         typer.Option(help="Generic IMU CSV column map: 't=time,acc=ax;ay;az,gyr=gx;gy;gz'."),
     ] = None,
     acc_unit: Annotated[
-        AccUnitChoice, typer.Option(help="Generic CSV: accelerometer unit (m/s^2 or g).")
-    ] = AccUnitChoice.mps2,
+        AccUnit, typer.Option(help="Generic CSV: accelerometer unit (m/s^2 or g).")
+    ] = "m/s^2",
     gyr_unit: Annotated[
-        GyroUnitChoice, typer.Option(help="Generic CSV: gyro unit (rad/s or deg/s).")
-    ] = GyroUnitChoice.rad_s,
+        GyroUnit, typer.Option(help="Generic CSV: gyro unit (rad/s or deg/s).")
+    ] = "rad/s",
     time_unit: Annotated[
-        TimeUnitChoice, typer.Option(help="Generic CSV: time unit (s, ms, us, ns, or index).")
-    ] = TimeUnitChoice.s,
+        TimeUnit, typer.Option(help="Generic CSV: time unit (s, ms, us, ns, or index).")
+    ] = "s",
     rate_hz: Annotated[
         float | None, typer.Option(help="Generic CSV: sample rate [Hz] for an index column.")
     ] = None,
@@ -225,7 +188,7 @@ def convert(
         recordings = dio.load(src, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
     out.mkdir(parents=True, exist_ok=True)
     for recording in recordings:
-        folder = dio.write(recording, out / recording.name, layout.value)
+        folder = dio.write(recording, out / recording.name, layout)
         console.print(f"wrote {folder}")
     if gt_out is not None:
         _export_ground_truth(recordings, gt_out)
@@ -234,21 +197,16 @@ def convert(
 def _read_generic(
     src: Path,
     columns: str,
-    acc_unit: AccUnitChoice,
-    gyr_unit: GyroUnitChoice,
-    time_unit: TimeUnitChoice,
+    acc_unit: AccUnit,
+    gyr_unit: GyroUnit,
+    time_unit: TimeUnit,
     rate_hz: float | None,
     gt: Path | None,
 ) -> Recording:
     from dogdr.io.export import read_track_csv
     from dogdr.io.generic import ColumnMap, CsvUnits, read_imu_csv
 
-    units = CsvUnits(
-        acc=acc_unit.value,
-        gyr=gyr_unit.value,
-        time=time_unit.value,
-        rate_hz=rate_hz,
-    )
+    units = CsvUnits(acc=acc_unit, gyr=gyr_unit, time=time_unit, rate_hz=rate_hz)
     truth = None if gt is None else read_track_csv(gt)
     return read_imu_csv(src, ColumnMap.parse(columns), units, ground_truth=truth)
 
@@ -273,6 +231,8 @@ def _export_ground_truth(recordings: list[Recording], gt_out: Path) -> None:
 
 
 class AlignmentChoice(StrEnum):
+    """The alignment modes as an Enum: typer takes a list of Enum values, not of Literal."""
+
     start = "start"
     endpoint = "endpoint"
     fit = "fit"
