@@ -247,10 +247,18 @@ def _names(text: str | None) -> list[str]:
 def track(
     recording: Annotated[Path, typer.Argument(help="A recording folder (any layout).")],
     out: Annotated[Path, typer.Option(help="Track file: .csv, .tum, .geojson or .gpx.")],
-    method: Annotated[str, typer.Option(help="Method: ins, mb or mb-authors.")] = "mb",
+    method: Annotated[
+        str, typer.Option(help="Method: ins, mb, mb-authors, dl1 or dl2.")
+    ] = "mb",
     calibration: Annotated[
         Path | None,
         typer.Option(help="Recording with ground truth to calibrate on (mb: Weinberg k)."),
+    ] = None,
+    model: Annotated[
+        str | None,
+        typer.Option(help="dl1/dl2: a model folder from 'dogdr fit', or a shipped model name "
+                     "(dog-dl1, dog-dl2, robot-dl1, robot-dl2, dog-real-dl1, dog-real-dl2); "
+                     "default: the shipped model for the recording's subject."),
     ] = None,
     plot: Annotated[
         Path | None, typer.Option(help="Also draw the track (and any ground truth), PNG [m].")
@@ -260,7 +268,7 @@ def track(
     drop_nonfinite: DropOption = False,
 ) -> None:
     """Estimate the trajectory of RECORDING from its IMU alone and write it to OUT."""
-    from dogdr.evaluation import fit_methods, without_ground_truth
+    from dogdr.evaluation import build_estimators, without_ground_truth
     from dogdr.io.export import write_track
     from dogdr.report import save_figure, track_figure
 
@@ -271,7 +279,8 @@ def track(
         logging.getLogger("dogdr").warning(
             "no --calibration recording: MB-DDR uses the default Weinberg k"
         )
-    estimator = fit_methods([method], train)[0]
+    models = [] if model is None else [_model_path(model)]
+    estimator = build_estimators([method], train, models=models)[0]
     estimate = estimator.estimate(without_ground_truth(rec))
     write_track(estimate, out, origin_lla=rec.meta.origin_lla, epoch_unix_s=rec.meta.epoch_unix_s)
     console.print(f"wrote {out} ({estimate.n_samples} positions)")
@@ -301,6 +310,19 @@ def evaluate(
         str,
         typer.Option(help="Comma-separated test recordings (default: all others with IMU)."),
     ] = "",
+    train: Annotated[
+        str, typer.Option(help="dl1/dl2: comma-separated recordings to train on.")
+    ] = "",
+    model: Annotated[
+        list[str] | None,
+        typer.Option(help="dl1/dl2: a model folder or shipped name (repeat for both)."),
+    ] = None,
+    preset: Annotated[
+        Literal["fast", "paper"], typer.Option(help="dl1/dl2 training preset.")
+    ] = "fast",
+    epochs: Annotated[
+        int | None, typer.Option(min=1, help="dl1/dl2: override the preset's epochs.")
+    ] = None,
     alignment: Annotated[
         list[AlignmentChoice] | None,
         typer.Option(help="Initial-heading alignment (repeat for several): start, endpoint, fit."),
@@ -310,18 +332,24 @@ def evaluate(
     drop_nonfinite: DropOption = False,
 ) -> None:
     """Fit methods on --calibrate-on, estimate every --test recording, score and plot."""
+    from dogdr.evaluation import build_estimators, pick
     from dogdr.evaluation import evaluate as run_evaluation
-    from dogdr.evaluation import fit_methods, pick
     from dogdr.report import write_results_json, write_results_markdown, write_track_figures
 
     recordings = dio.load(dataset, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
     calibration = pick(recordings, _names(calibrate_on))
-    test_names = _names(test) or [
-        r.name for r in recordings if r.has_imu and r.name not in _names(calibrate_on)
-    ]
+    training = pick(recordings, _names(train))
+    used = set(_names(calibrate_on)) | set(_names(train))
+    test_names = _names(test) or [r.name for r in recordings if r.has_imu and r.name not in used]
     tests = pick(recordings, test_names)
     modes: list[Alignment] = [choice.value for choice in alignment or [AlignmentChoice.start]]
-    estimators = fit_methods(_names(methods), calibration)
+    estimators = build_estimators(
+        _names(methods),
+        calibration,
+        training,
+        [_model_path(spec) for spec in model or []],
+        _train_config(preset, epochs),
+    )
     results = run_evaluation(estimators, tests, modes)
     out.mkdir(parents=True, exist_ok=True)
     write_results_json(results, out / "results.json")
@@ -330,6 +358,66 @@ def evaluate(
     write_track_figures(results, truths, out, modes[0])
     console.print((out / "results.md").read_text(encoding="utf-8"), highlight=False, markup=False)
     console.print(f"wrote {out / 'results.json'}, {out / 'results.md'} and {len(tests)} figures")
+
+
+def _model_path(spec: str) -> Path:
+    from dogdr.nn.checkpoint import resolve_model_dir
+
+    return resolve_model_dir(spec)
+
+
+def _train_config(preset: str, epochs: int | None) -> Callable[[str], Any]:
+    from dogdr.nn.train import TrainConfig
+
+    def config_for(method: str) -> TrainConfig:
+        config = TrainConfig.preset(preset, method)  # type: ignore[arg-type]
+        return config if epochs is None else config.with_overrides(epochs=epochs)
+
+    return config_for
+
+
+@app.command()
+@_data_errors_exit
+def fit(
+    dataset: Annotated[Path, typer.Argument(help="A dataset folder of recordings with GT.")],
+    out: Annotated[Path, typer.Option(help="Model folder to write.")],
+    method: Annotated[Literal["dl1", "dl2"], typer.Option(help="dl1 or dl2.")] = "dl1",
+    train: Annotated[
+        str, typer.Option(help="Comma-separated recordings to train on (default: all).")
+    ] = "",
+    preset: Annotated[
+        Literal["fast", "paper"],
+        typer.Option(help="fast (small, minutes on a CPU) or paper (the paper's settings)."),
+    ] = "fast",
+    epochs: Annotated[int | None, typer.Option(min=1, help="Override the epochs.")] = None,
+    seed: Annotated[int | None, typer.Option(help="Override the seed (integer).")] = None,
+    device: Annotated[
+        Literal["auto", "cpu", "cuda"], typer.Option(help="auto: CUDA when present.")
+    ] = "auto",
+    gyro_unit: GyroUnitOption = None,
+    stamp_rounding: RoundingOption = None,
+    drop_nonfinite: DropOption = False,
+) -> None:
+    """Train DL1 or DL2 on recordings of DATASET and save the model folder.
+
+    Under torchrun (several processes) training is data-parallel; rank 0 writes the model.
+    """
+    from dogdr.methods.dl import train_model
+    from dogdr.nn.train import init_distributed, rank
+
+    init_distributed()
+    recordings = dio.load(dataset, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
+    chosen = [r for r in recordings if r.has_imu and r.ground_truth is not None]
+    if _names(train):
+        from dogdr.evaluation import pick
+
+        chosen = pick(recordings, _names(train))
+    config = _train_config(preset, epochs)(method)
+    config = config.with_overrides(device=device, **({} if seed is None else {"seed": seed}))
+    model = train_model(method, chosen, config)
+    if rank() == 0:
+        model.save(out)
+        console.print(f"wrote {out} (trained on {', '.join(r.name for r in chosen)})")
 
 
 def main() -> None:

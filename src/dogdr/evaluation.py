@@ -9,14 +9,18 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from dogdr.data import Recording, RecordingMeta, Track
 from dogdr.errors import DataError
 from dogdr.methods import Estimator, create
 from dogdr.metrics import Alignment, TrajectoryMetrics, evaluate_track
+
+if TYPE_CHECKING:
+    from dogdr.nn.train import TrainConfig
 
 logger = logging.getLogger("dogdr")
 
@@ -85,9 +89,57 @@ def without_ground_truth(recording: Recording) -> Recording:
     )
 
 
+NEURAL_METHODS = ("dl1", "dl2")
+
+
 def fit_methods(methods: Sequence[str], calibration: Sequence[Recording]) -> list[Estimator]:
     """Build each named method and fit it on the calibration recordings."""
     return [create(name).fit(list(calibration)) for name in methods]
+
+
+def build_estimators(
+    methods: Sequence[str],
+    calibration: Sequence[Recording],
+    train: Sequence[Recording] = (),
+    models: Sequence[Path] = (),
+    train_config: Callable[[str], TrainConfig] | None = None,
+) -> list[Estimator]:
+    """Estimators for ``methods``, each fitted the way the protocol says.
+
+    Model-based methods (ins, mb) fit on ``calibration`` (MB-DDR's Weinberg k). Neural ones
+    (dl1, dl2) load a model folder of theirs from ``models`` when one is given, else train
+    on ``train`` when it is not empty, else use the model shipped for the subject.
+    """
+    estimators: list[Estimator] = []
+    loaded = _models_by_method(models)
+    for name in methods:
+        if name not in NEURAL_METHODS:
+            estimators.append(create(name).fit(list(calibration)))
+            continue
+        from dogdr.methods.dl import DlEstimator
+
+        config = None if train_config is None else train_config(name)
+        estimator = DlEstimator(name, config, loaded.get(name))  # type: ignore[arg-type]
+        if name not in loaded and train:
+            estimator.fit(list(train))
+        elif name not in loaded:
+            logger.warning("%s: no --model and no --train; using the shipped model", name)
+        estimators.append(estimator)
+    return estimators
+
+
+def _models_by_method(models: Sequence[Path]) -> dict[str, Any]:
+    if not models:
+        return {}
+    from dogdr.methods.dl import DlModel
+
+    out: dict[str, Any] = {}
+    for spec in models:
+        model = DlModel.load(spec)
+        if model.method in out:
+            raise DataError(f"two models for {model.method}", source=str(spec), field="model")
+        out[model.method] = model
+    return out
 
 
 def evaluate(

@@ -6,6 +6,7 @@ them alike: :func:`create` builds one by name, :func:`names` lists them.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Sequence
 from typing import Protocol, Self, runtime_checkable
 
@@ -29,6 +30,14 @@ class Estimator(Protocol):
 
 
 _REGISTRY: dict[str, Callable[[], Estimator]] = {}
+_BUILTIN_MODULES = {
+    "ins": "dogdr.methods.ins",
+    "mb": "dogdr.methods.mb",
+    "mb-authors": "dogdr.methods.mb",
+    "dl1": "dogdr.methods.dl",
+    "dl2": "dogdr.methods.dl",
+}
+"""Where the built-in methods live; imported on first use (the neural ones need torch)."""
 
 
 def register(name: str, factory: Callable[[], Estimator]) -> None:
@@ -36,17 +45,13 @@ def register(name: str, factory: Callable[[], Estimator]) -> None:
 
 
 def names() -> list[str]:
-    _load_builtin()
-    return sorted(_REGISTRY)
+    return sorted(set(_REGISTRY) | set(_BUILTIN_MODULES))
 
 
 def create(name: str) -> Estimator:
     """A new estimator of method ``name`` with its default settings."""
-    _load_builtin()
+    if name not in _REGISTRY and name in _BUILTIN_MODULES:
+        importlib.import_module(_BUILTIN_MODULES[name])
     if name not in _REGISTRY:
-        raise DataError(f"unknown method {name!r}: one of {sorted(_REGISTRY)}", field="method")
+        raise DataError(f"unknown method {name!r}: one of {names()}", field="method")
     return _REGISTRY[name]()
-
-
-def _load_builtin() -> None:
-    from dogdr.methods import ins, mb  # noqa: F401  (importing registers them)

@@ -1,0 +1,1 @@
+"""Neural dead reckoning (DL1, DL2)."""
