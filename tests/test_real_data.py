@@ -96,3 +96,34 @@ def test_mb_on_real_data_calibrated_on_traj3(real_results: Path, real_dog_dir: P
                  and r["alignment"] == "start")
     assert traj9["ade_m"] < 0.25 * traj9["length_gt_m"]  # measured: 11.6 m of 96.6 m
     assert (real_results / "traj9.png").is_file()
+
+
+REAL_TRAIN = [f"traj{i}" for i in (1, 2, 3, 4, 5, 7, 8, 11, 12, 13)]  # paper train + extras
+REAL_TEST = ["traj6", "traj9", "traj10"]
+
+
+def test_dl1_beats_mb_on_the_real_test_folders(real_dog_dir: Path) -> None:
+    """Trained on the paper's training folders (plus traj2, traj5), fast preset, seed 0."""
+    import os
+
+    import numpy as np
+
+    from dogdr.evaluation import evaluate, pick
+    from dogdr.io import load
+    from dogdr.methods.dl import DlEstimator
+    from dogdr.methods.mb import MbEstimator
+    from dogdr.nn.train import TrainConfig
+
+    os.environ.setdefault("DOGDR_NO_PROGRESS", "1")
+    recordings = load(real_dog_dir)
+    mb = MbEstimator().fit(pick(recordings, ["traj3"]))
+    dl1 = DlEstimator("dl1", TrainConfig.fast()).fit(pick(recordings, REAL_TRAIN))
+    results = evaluate([mb, dl1], pick(recordings, REAL_TEST), ["start"])
+    mean = {
+        (method, key): np.mean([getattr(r.metrics["start"], key) for r in results
+                                if r.method == method])
+        for method in ("mb", "dl1") for key in ("ade_m", "prmse_m")
+    }
+    # measured (seed 0): DL1 ADE 7.4 m, PRMSE 21.7 m; MB-DDR ADE 16.7 m, PRMSE 31.4 m
+    assert mean[("dl1", "ade_m")] < mean[("mb", "ade_m")], mean
+    assert mean[("dl1", "prmse_m")] < mean[("mb", "prmse_m")], mean

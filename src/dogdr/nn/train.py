@@ -265,17 +265,20 @@ def _train_epoch(
     optimiser: torch.optim.Optimizer,
     device: torch.device,
 ) -> float:
+    """One pass; the mean loss over all ranks, so that every rank takes the same decisions."""
     model.train()
-    total, count = 0.0, 0
+    total = torch.zeros(2, dtype=torch.float64, device=device)
     for xb, yb in loader:
         xb, yb = xb.to(device), yb.to(device)
         optimiser.zero_grad(set_to_none=True)
         loss = loss_fn(model(xb), yb)
         loss.backward()  # type: ignore[no-untyped-call]
         optimiser.step()
-        total += float(loss.detach()) * len(xb)
-        count += len(xb)
-    return total / max(count, 1)
+        total[0] += loss.detach().double() * len(xb)
+        total[1] += len(xb)
+    if is_distributed():
+        torch.distributed.all_reduce(total)
+    return float(total[0] / max(float(total[1]), 1.0))
 
 
 class _progress:
