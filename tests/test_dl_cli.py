@@ -64,7 +64,10 @@ def test_evaluate_trains_inside_the_run(dataset: Path, tmp_path: Path) -> None:
 
 def test_evaluate_with_model_folders(dataset: Path, tmp_path: Path) -> None:
     model = tmp_path / "m2"
-    invoke("fit", str(dataset), "--method", "dl2", "--epochs", "1", "--out", str(model))
+    invoke("fit", str(dataset), "--method", "dl2", "--epochs", "1", "--window-samples", "100",
+           "--stride-samples", "50", "--out", str(model))
+    window = json.loads((model / "model.json").read_text())["window"]
+    assert (window["window_samples"], window["train_stride_samples"]) == (100, 50)
     out = tmp_path / "eval"
     invoke("evaluate", str(dataset), "--methods", "dl2", "--model", str(model),
            "--test", "sim_dog_002", "--out", str(out))

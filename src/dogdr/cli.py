@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import logging
 from collections.abc import Callable
+from dataclasses import replace
 from enum import StrEnum
 from functools import wraps
 from pathlib import Path
@@ -391,6 +392,13 @@ def fit(
     ] = "fast",
     epochs: Annotated[int | None, typer.Option(min=1, help="Override the epochs.")] = None,
     seed: Annotated[int | None, typer.Option(help="Override the seed (integer).")] = None,
+    window_samples: Annotated[
+        int | None, typer.Option(min=8, help="Window length [samples] (default: 1 s).")
+    ] = None,
+    stride_samples: Annotated[
+        int | None,
+        typer.Option(min=1, help="Step between training windows [samples] (default: L/5)."),
+    ] = None,
     device: Annotated[
         Literal["auto", "cpu", "cuda"], typer.Option(help="auto: CUDA when present.")
     ] = "auto",
@@ -414,6 +422,13 @@ def fit(
         chosen = pick(recordings, _names(train))
     config = _train_config(preset, epochs)(method)
     config = config.with_overrides(device=device, **({} if seed is None else {"seed": seed}))
+    if window_samples is not None or stride_samples is not None:
+        window = replace(
+            config.window,
+            window_samples=window_samples or config.window.window_samples,
+            train_stride_samples=stride_samples or config.window.train_stride_samples,
+        )
+        config = config.with_overrides(window=window)
     model = train_model(method, chosen, config)
     if rank() == 0:
         model.save(out)
