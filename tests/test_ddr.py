@@ -196,5 +196,5 @@ def test_dataset_is_read_in_natural_order(tmp_path: Path) -> None:
 def test_not_a_recording_folder(tmp_path: Path) -> None:
     with pytest.raises(DataError, match="not a DogMotion recording folder"):
         read_ddr_recording(tmp_path)
-    with pytest.raises(DataError, match="neither a recording folder nor a dataset"):
+    with pytest.raises(DataError, match="neither a recording nor a dataset folder"):
         load(tmp_path)

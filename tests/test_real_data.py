@@ -127,3 +127,14 @@ def test_dl1_beats_mb_on_the_real_test_folders(real_dog_dir: Path) -> None:
     # measured (seed 0): DL1 ADE 7.4 m, PRMSE 21.7 m; MB-DDR ADE 16.7 m, PRMSE 31.4 m
     assert mean[("dl1", "ade_m")] < mean[("mb", "ade_m")], mean
     assert mean[("dl1", "prmse_m")] < mean[("mb", "prmse_m")], mean
+
+
+def test_evaluate_with_the_dogmotion_protocol(real_dog_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "protocol"
+    result = CliRunner().invoke(app, [
+        "evaluate", str(real_dog_dir), "--methods", "mb", "--protocol", "dogmotion",
+        "--out", str(out),
+    ])
+    assert result.exit_code == 0, result.output
+    rows = json.loads((out / "results.json").read_text())
+    assert [row["recording"] for row in rows] == ["traj6", "traj9", "traj10"]

@@ -60,14 +60,17 @@ def _data_errors_exit(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def _ddr_options(
+def _read_options(
     gyro_unit: GyroUnit | None,
     stamp_rounding: StampRounding | None,
     drop_nonfinite: bool = False,
-) -> dio.DdrOptions:
-    return dio.DdrOptions(
+    imu_topic: str | None = None,
+    gt_topic: str | None = None,
+) -> dio.ReadOptions:
+    ddr = dio.DdrOptions(
         gyro_unit=gyro_unit, stamp_rounding=stamp_rounding, drop_nonfinite_rows=drop_nonfinite
     )
+    return dio.ReadOptions(ddr=ddr, imu_topic=imu_topic, gt_topic=gt_topic)
 
 
 GyroUnitOption = Annotated[
@@ -81,6 +84,15 @@ RoundingOption = Annotated[
 DropOption = Annotated[
     bool,
     typer.Option(help="Drop IMU rows holding NaN or inf (logged) instead of failing."),
+]
+ImuTopicOption = Annotated[
+    str | None,
+    typer.Option(help="Robot data: IMU topic (zarr: cpt7_imu; ROS: /boxi/cpt7/imu)."),
+]
+GtTopicOption = Annotated[
+    str | None,
+    typer.Option(help="Robot data: ground-truth topic (zarr: cpt7_ie_tc_odometry; ROS: "
+                 "/boxi/inertial_explorer/tc/odometry)."),
 ]
 
 
@@ -125,9 +137,12 @@ def info(
     gyro_unit: GyroUnitOption = None,
     stamp_rounding: RoundingOption = None,
     drop_nonfinite: DropOption = False,
+    imu_topic: ImuTopicOption = None,
+    gt_topic: GtTopicOption = None,
 ) -> None:
     """Summarise recordings: duration [s], IMU rate [Hz], gyro unit, GT length [m]."""
-    recordings = dio.load(path, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
+    options = _read_options(gyro_unit, stamp_rounding, drop_nonfinite, imu_topic, gt_topic)
+    recordings = dio.load(path, options)
     summaries = [summarise(recording).to_json() for recording in recordings]
     if as_json:
         typer.echo(json.dumps(summaries, indent=2))
@@ -181,12 +196,15 @@ def convert(
     gyro_unit: GyroUnitOption = None,
     stamp_rounding: RoundingOption = None,
     drop_nonfinite: DropOption = False,
+    imu_topic: ImuTopicOption = None,
+    gt_topic: GtTopicOption = None,
 ) -> None:
     """Convert recordings from any reader to dogdr's format (or the authors' layout)."""
     if columns is not None:
         recordings = [_read_generic(src, columns, acc_unit, gyr_unit, time_unit, rate_hz, gt)]
     else:
-        recordings = dio.load(src, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
+        options = _read_options(gyro_unit, stamp_rounding, drop_nonfinite, imu_topic, gt_topic)
+        recordings = dio.load(src, options)
     out.mkdir(parents=True, exist_ok=True)
     for recording in recordings:
         folder = dio.write(recording, out / recording.name, layout)
@@ -267,13 +285,15 @@ def track(
     gyro_unit: GyroUnitOption = None,
     stamp_rounding: RoundingOption = None,
     drop_nonfinite: DropOption = False,
+    imu_topic: ImuTopicOption = None,
+    gt_topic: GtTopicOption = None,
 ) -> None:
     """Estimate the trajectory of RECORDING from its IMU alone and write it to OUT."""
     from dogdr.evaluation import build_estimators, without_ground_truth
     from dogdr.io.export import write_track
     from dogdr.report import save_figure, track_figure
 
-    options = _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite)
+    options = _read_options(gyro_unit, stamp_rounding, drop_nonfinite, imu_topic, gt_topic)
     rec = dio.load_one(recording, options)
     train = [] if calibration is None else [dio.load_one(calibration, options)]
     if method.startswith("mb") and not train:
@@ -328,16 +348,36 @@ def evaluate(
         list[AlignmentChoice] | None,
         typer.Option(help="Initial-heading alignment (repeat for several): start, endpoint, fit."),
     ] = None,
+    protocol_name: Annotated[
+        Literal["dogmotion", "grandtour"] | None,
+        typer.Option("--protocol", help="Take calibration, training and test recordings from "
+                     "the paper's protocol (explicit --calibrate-on/--train/--test win)."),
+    ] = None,
+    mapping: Annotated[
+        Path | None,
+        typer.Option(help="Paper trajectory number -> recording name CSV (grandtour needs it)."),
+    ] = None,
     gyro_unit: GyroUnitOption = None,
     stamp_rounding: RoundingOption = None,
     drop_nonfinite: DropOption = False,
+    imu_topic: ImuTopicOption = None,
+    gt_topic: GtTopicOption = None,
 ) -> None:
     """Fit methods on --calibrate-on, estimate every --test recording, score and plot."""
     from dogdr.evaluation import build_estimators, pick
     from dogdr.evaluation import evaluate as run_evaluation
     from dogdr.report import write_results_json, write_results_markdown, write_track_figures
 
-    recordings = dio.load(dataset, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
+    options = _read_options(gyro_unit, stamp_rounding, drop_nonfinite, imu_topic, gt_topic)
+
+    recordings = dio.load(dataset, options)
+    if protocol_name is not None:
+        from dogdr.protocol import protocol
+
+        chosen = protocol(protocol_name, mapping)
+        calibrate_on = calibrate_on or ",".join(chosen.names([chosen.calibration]))
+        train = train or ",".join(r.name for r in chosen.select(recordings, chosen.train, "train"))
+        test = test or ",".join(r.name for r in chosen.select(recordings, chosen.test, "test"))
     calibration = pick(recordings, _names(calibrate_on))
     training = pick(recordings, _names(train))
     used = set(_names(calibrate_on)) | set(_names(train))
@@ -405,6 +445,8 @@ def fit(
     gyro_unit: GyroUnitOption = None,
     stamp_rounding: RoundingOption = None,
     drop_nonfinite: DropOption = False,
+    imu_topic: ImuTopicOption = None,
+    gt_topic: GtTopicOption = None,
 ) -> None:
     """Train DL1 or DL2 on recordings of DATASET and save the model folder.
 
@@ -414,7 +456,8 @@ def fit(
     from dogdr.nn.train import init_distributed, rank
 
     init_distributed()
-    recordings = dio.load(dataset, _ddr_options(gyro_unit, stamp_rounding, drop_nonfinite))
+    options = _read_options(gyro_unit, stamp_rounding, drop_nonfinite, imu_topic, gt_topic)
+    recordings = dio.load(dataset, options)
     chosen = [r for r in recordings if r.has_imu and r.ground_truth is not None]
     if _names(train):
         from dogdr.evaluation import pick
@@ -433,6 +476,21 @@ def fit(
     if rank() == 0:
         model.save(out)
         console.print(f"wrote {out} (trained on {', '.join(r.name for r in chosen)})")
+
+
+@app.command("mapping-template")
+@_data_errors_exit
+def mapping_template(
+    out: Annotated[Path, typer.Argument(help="CSV file to write.")],
+    protocol_name: Annotated[
+        Literal["dogmotion", "grandtour"], typer.Option("--protocol", help="Which protocol.")
+    ] = "grandtour",
+) -> None:
+    """Write a paper-trajectory -> recording-name mapping file to fill in."""
+    from dogdr.protocol import PROTOCOLS, write_mapping_template
+
+    write_mapping_template(out, PROTOCOLS[protocol_name])
+    console.print(f"wrote {out}")
 
 
 def main() -> None:
