@@ -497,6 +497,7 @@ class _Mission:
         field = f"{topic}/{name}"
         if not np.issubdtype(node.dtype, np.number):
             raise DataError(f"dtype {node.dtype} is not numeric", source=self.source, field=field)
+        _check_blosc_chunk_sizes(self.data_dir / topic / name, source=self.source, field=field)
         try:
             initialized = node.nchunks_initialized
             values = np.asarray(node[...], dtype=np.float64)
@@ -516,6 +517,40 @@ class _Mission:
             )
         _check_finite(values.reshape(len(values), -1), source=self.source, field=field)
         return values
+
+
+BLOSC_HEADER_BYTES = 16
+
+
+def _check_blosc_chunk_sizes(array_dir: Path, *, source: str, field: str) -> None:
+    """A Blosc chunk (zarr format 2) states its compressed size (bytes 12-15 of its header):
+    a chunk file shorter or longer than that is damaged. Checked before decoding because
+    Blosc decodes from the header's size, so a truncated file can otherwise decode into
+    garbage instead of failing.
+    """
+    meta_file = array_dir / ".zarray"
+    if not meta_file.is_file():
+        return  # zarr format 3 or a store without files: the codecs check themselves
+    try:
+        compressor = json.loads(meta_file.read_text(encoding="utf-8")).get("compressor") or {}
+    except (OSError, json.JSONDecodeError):
+        return  # zarr reports a broken .zarray when it opens the array
+    if compressor.get("id") != "blosc":
+        return
+    for chunk in array_dir.iterdir():
+        if chunk.name.startswith(".") or not chunk.is_file():
+            continue
+        size = chunk.stat().st_size
+        with chunk.open("rb") as handle:
+            header = handle.read(BLOSC_HEADER_BYTES)
+        stated = int.from_bytes(header[12:16], "little") if len(header) == 16 else -1
+        if stated != size:
+            raise DataError(
+                f"truncated or corrupt chunk file {chunk.name!r}: {size} bytes, its Blosc "
+                f"header says {stated}",
+                source=source,
+                field=field,
+            )
 
 
 def _expected_width(name: str) -> int:
