@@ -138,3 +138,20 @@ def test_evaluate_with_the_dogmotion_protocol(real_dog_dir: Path, tmp_path: Path
     assert result.exit_code == 0, result.output
     rows = json.loads((out / "results.json").read_text())
     assert [row["recording"] for row in rows] == ["traj6", "traj9", "traj10"]
+
+
+def test_reproduce_quick_on_the_real_dog_data(real_dog_dir: Path, tmp_path: Path) -> None:
+    import os
+
+    os.environ.setdefault("DOGDR_NO_PROGRESS", "1")
+    out = tmp_path / "reproduce"
+    result = CliRunner().invoke(app, ["reproduce", "--dataset", "dogmotion", "--data",
+                                      str(real_dog_dir), "--quick", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    markdown = (out / "results.md").read_text()
+    for row in ("| traj6 (4) |", "| traj9 (7) |", "| traj10 (8) |", "| the paper (endpoint) |"):
+        assert row in markdown
+    assert "missing from the dataset (skipped): 11" in markdown  # paper trajectory 11
+    record = json.loads((out / "run.json").read_text())
+    assert record["splits"][0]["calibration"] == ["traj3"]
+    assert "traj6" not in record["splits"][0]["train"]

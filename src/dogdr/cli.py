@@ -478,6 +478,72 @@ def fit(
         console.print(f"wrote {out} (trained on {', '.join(r.name for r in chosen)})")
 
 
+@app.command()
+@_data_errors_exit
+def demo(
+    out: Annotated[Path, typer.Option(help="Report folder to write.")] = Path("dogdr-demo"),
+    count: Annotated[int, typer.Option(min=4, help="Simulated dogs (a quarter test).")] = 12,
+    duration_s: Annotated[
+        float, typer.Option("--duration-s", min=20.0, help="Duration of each dog [s].")
+    ] = 90.0,
+    epochs: Annotated[int, typer.Option(min=1, help="DL training epochs.")] = 10,
+    seed: Annotated[int, typer.Option(help="Training seed (integer).")] = 0,
+) -> None:
+    """Simulate dogs, fit and evaluate INS, MB-DDR, DL1 and DL2, and write a report.
+
+    No arguments and no network needed; a few minutes on 2 CPU cores.
+    """
+    from dogdr.reproduce import ReproduceConfig, run
+
+    config = ReproduceConfig(dataset="sim", out=out, preset="quick", epochs=epochs, seed=seed,
+                             sim_count=count, sim_duration_s=duration_s)
+    result = run(config)
+    console.print((out / "results.md").read_text(encoding="utf-8"), markup=False)
+    console.print(f"report: {(out / 'report.html').resolve()} "
+                  f"({result.timing_s['total_s']:.0f} s)", markup=False)
+
+
+@app.command()
+@_data_errors_exit
+def reproduce(
+    dataset: Annotated[
+        Literal["dogmotion", "grandtour"], typer.Option(help="Which paper protocol.")
+    ] = "dogmotion",
+    data: Annotated[Path | None, typer.Option(help="The dataset folder.")] = None,
+    out: Annotated[Path, typer.Option(help="Report folder (a rerun resumes it).")] = Path(
+        "dogdr-reproduce"
+    ),
+    mapping: Annotated[
+        Path | None, typer.Option(help="Paper number -> recording CSV (grandtour needs it).")
+    ] = None,
+    preset: Annotated[
+        Literal["fast", "paper"], typer.Option(help="DL training: fast (CPU) or paper (GPU).")
+    ] = "fast",
+    quick: Annotated[bool, typer.Option(help="A quick run: the fast preset, 8 epochs.")] = False,
+    resplits: Annotated[
+        int, typer.Option(min=0, help="Random train/test re-splits for the ablation.")
+    ] = 0,
+    methods: Annotated[str, typer.Option(help="Comma-separated methods.")] = "ins,mb,dl1,dl2",
+    seed: Annotated[int, typer.Option(help="Training seed; re-split k uses seed + k.")] = 0,
+    epochs: Annotated[int | None, typer.Option(min=1, help="Override the epochs.")] = None,
+    with_extras: Annotated[
+        bool, typer.Option(help="Also train on the dataset's extra recordings (traj2, traj5).")
+    ] = False,
+) -> None:
+    """Run the paper's protocol with every method and write the report (Markdown + HTML)."""
+    from dogdr.reproduce import ReproduceConfig, run
+
+    config = ReproduceConfig(
+        dataset=dataset, out=out, data=data, mapping=mapping,
+        preset="quick" if quick else preset, methods=tuple(_names(methods)), seed=seed,
+        resplits=resplits, epochs=epochs, with_extras=with_extras,
+    )
+    result = run(config)
+    console.print((out / "results.md").read_text(encoding="utf-8"), markup=False)
+    console.print(f"report: {(out / 'report.html').resolve()} "
+                  f"({result.timing_s['total_s']:.0f} s)", markup=False)
+
+
 @app.command("mapping-template")
 @_data_errors_exit
 def mapping_template(
