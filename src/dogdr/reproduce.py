@@ -296,8 +296,12 @@ def _write_outcome(path: Path, result: Outcome) -> None:
 def _read_outcome(path: Path, alignments: Sequence[str]) -> Outcome | None:
     if not path.is_file():
         return None
-    body = json.loads(path.read_text(encoding="utf-8"))
-    if body.get("version") != FORMAT_VERSION:
+    try:
+        body = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        logger.warning("%s: unreadable saved result (%s); computing it again", path, exc)
+        return None
+    if not isinstance(body, dict) or body.get("version") != FORMAT_VERSION:
         return None
     result = Outcome(body["split"], body["recording"], body["method"], error=body["error"],
                      track_file=body.get("track"))

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from dogdr.data import SUBJECTS, ImuData, Recording, RecordingMeta, Subject, Track
 from dogdr.errors import DataError
 from dogdr.io._atomic import atomic_savetxt, atomic_write_text
+from dogdr.io._manifest import read_manifest_json
 from dogdr.io._table import read_numeric_table
 
 FloatArray = NDArray[np.float64]
@@ -110,22 +111,7 @@ def _subject(manifest: dict[str, Any], folder: Path) -> Subject:
 
 
 def _read_manifest(path: Path) -> dict[str, Any]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise DataError(f"no {MANIFEST}: not a dogdr recording folder", source=str(path)) from exc
-    try:
-        manifest = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise DataError(f"invalid JSON: {exc.msg}", source=str(path), line=exc.lineno) from exc
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT_NAME:
-        raise DataError(f"not a {FORMAT_NAME} manifest", source=str(path), field="format")
-    if manifest.get("version") != FORMAT_VERSION:
-        raise DataError(
-            f"format version {manifest.get('version')!r}, this dogdr reads {FORMAT_VERSION}",
-            source=str(path),
-            field="version",
-        )
+    manifest = read_manifest_json(path, FORMAT_NAME, FORMAT_VERSION, "recording")
     if "name" not in manifest:
         raise DataError("missing the recording name", source=str(path), field="name")
     return manifest

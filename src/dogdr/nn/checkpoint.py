@@ -31,6 +31,7 @@ from torch import nn
 import dogdr
 from dogdr.errors import DataError
 from dogdr.io._atomic import atomic_write_bytes, atomic_write_text
+from dogdr.io._manifest import read_manifest_json
 
 FORMAT_NAME = "dogdr-model"
 FORMAT_VERSION = 1
@@ -65,26 +66,9 @@ def write_model_dir(
 
 
 def read_manifest(folder: Path) -> dict[str, Any]:
-    path = Path(folder) / MANIFEST
-    try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise DataError(f"no {MANIFEST}: not a dogdr model folder", source=str(path)) from exc
-    except json.JSONDecodeError as exc:
-        raise DataError(f"invalid JSON: {exc.msg}", source=str(path), line=exc.lineno) from exc
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT_NAME:
-        raise DataError(f"not a {FORMAT_NAME} manifest", source=str(path), field="format")
-    if manifest.get("version") != FORMAT_VERSION:
-        raise DataError(
-            f"model format version {manifest.get('version')!r}, this dogdr reads "
-            f"{FORMAT_VERSION}",
-            source=str(path),
-            field="version",
-        )
-    for key in ("method", "rate_hz", "window", "normalisation", "networks"):
-        if key not in manifest:
-            raise DataError(f"missing {key!r}", source=str(path), field=key)
-    return manifest
+    required = ("method", "rate_hz", "window", "normalisation", "networks")
+    return read_manifest_json(Path(folder) / MANIFEST, FORMAT_NAME, FORMAT_VERSION, "model",
+                              required)
 
 
 def load_state(path: Path, network: nn.Module) -> nn.Module:
