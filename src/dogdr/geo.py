@@ -32,6 +32,12 @@ def lla_to_ned_m(
     return np.column_stack([north, east, down]).astype(np.float64)
 
 
+def enu_to_ned_m(pos_enu_m: FloatArray) -> FloatArray:
+    """ENU (x east, y north, z up) to NED: (north, east, down) = (y, x, −z), shape (N, 3)."""
+    pos = np.asarray(pos_enu_m, dtype=np.float64)
+    return np.column_stack([pos[:, 1], pos[:, 0], -pos[:, 2]])
+
+
 def ned_to_lla(pos_ned_m: FloatArray, origin_lla: Lla) -> FloatArray:
     """Local NED metres (N, 2 or 3) around ``origin_lla`` to (lat_deg, lon_deg, alt_m), (N, 3).
 

@@ -63,7 +63,7 @@ from scipy.spatial.transform import Rotation
 
 from dogdr.data import ImuData, Recording, RecordingMeta, Track
 from dogdr.errors import DataError, log_repair
-from dogdr.geo import lla_to_ned_m
+from dogdr.geo import enu_to_ned_m, lla_to_ned_m
 
 if TYPE_CHECKING:
     import zarr
@@ -248,12 +248,6 @@ def _ground_truth_ned(
     lat, lon, alt = (gt.columns[name][:, 0] for name in NAVSATFIX_ARRAYS)
     origin = (float(lat[0]), float(lon[0]), float(alt[0]))
     return lla_to_ned_m(lat, lon, alt, origin), origin
-
-
-def enu_to_ned_m(pos_enu_m: FloatArray) -> FloatArray:
-    """ENU (x east, y north, z up) to NED: (north, east, down) = (y, x, −z), shape (N, 3)."""
-    pos = np.asarray(pos_enu_m, dtype=np.float64)
-    return np.column_stack([pos[:, 1], pos[:, 0], -pos[:, 2]])
 
 
 def rotate_to_base(vec_s: FloatArray, transform: SensorTransform) -> FloatArray:

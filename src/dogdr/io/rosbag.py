@@ -57,7 +57,7 @@ from numpy.typing import NDArray
 
 from dogdr.data import ImuData, Recording, RecordingMeta, Subject, Track
 from dogdr.errors import DataError, log_repair, logger
-from dogdr.geo import Lla, lla_to_ned_m
+from dogdr.geo import Lla, enu_to_ned_m, lla_to_ned_m
 
 if TYPE_CHECKING:
     from rosbags.highlevel import AnyReader
@@ -408,12 +408,6 @@ def _ordered(stamp_ns: IntArray, topic: str, source: str) -> tuple[IntArray, lis
 def _seconds_from(stamp_ns: IntArray, epoch_ns: int) -> FloatArray:
     """t_s = (stamp_ns − epoch_ns) / 10⁹, the difference taken in integers."""
     return np.asarray((stamp_ns - epoch_ns) / NS_PER_S, dtype=np.float64)
-
-
-def enu_to_ned_m(pos_enu_m: FloatArray) -> FloatArray:
-    """(north, east, down) = (y, x, −z) for ENU positions (x east, y north, z up), (N, 3)."""
-    pos = np.asarray(pos_enu_m, dtype=np.float64)
-    return np.column_stack([pos[:, 1], pos[:, 0], -pos[:, 2]])
 
 
 def _nominal_rate_hz(t_s: FloatArray) -> float | None:
