@@ -10,7 +10,7 @@ import importlib
 from collections.abc import Callable, Sequence
 from typing import Protocol, Self, runtime_checkable
 
-from dogdr.data import Recording, Track
+from dogdr.data import ImuData, Recording, Track
 from dogdr.errors import DataError
 
 
@@ -27,6 +27,13 @@ class Estimator(Protocol):
     def estimate(self, recording: Recording) -> Track:
         """The trajectory in local NED metres from the IMU alone, starting at (0, 0)."""
         ...
+
+
+def require_imu(recording: Recording) -> ImuData:
+    """The recording's IMU samples; a DataError naming the recording when it has none."""
+    if recording.imu is None:
+        raise DataError("the recording has no IMU samples", source=recording.meta.source)
+    return recording.imu
 
 
 _REGISTRY: dict[str, Callable[[], Estimator]] = {}

@@ -45,7 +45,7 @@ from dogdr.calib import calibrate
 from dogdr.data import ImuData, Recording, Track
 from dogdr.errors import DataError
 from dogdr.heading import heading_madgwick
-from dogdr.methods import register
+from dogdr.methods import register, require_imu
 from dogdr.nn.checkpoint import load_state, read_manifest, resolve_model_dir, write_model_dir
 from dogdr.nn.models import (
     DirectionNet,
@@ -72,9 +72,7 @@ def recording_windows(
     recording: Recording, window: WindowConfig, stride: int, *, with_truth: bool
 ) -> Windows:
     """Calibrate, run Madgwick, cut windows (and label them when ``with_truth``)."""
-    imu = recording.imu
-    if imu is None:
-        raise DataError("the recording has no IMU samples", source=recording.meta.source)
+    imu = require_imu(recording)
     warn_if_saturated(imu)
     calibration = calibrate(imu)
     corrected = calibration.corrected(imu)
@@ -171,9 +169,7 @@ class DlModel:
 
     def track(self, recording: Recording) -> Track:
         """The trajectory of ``recording`` (module docstring), without its ground truth."""
-        imu = recording.imu
-        if imu is None:
-            raise DataError("the recording has no IMU samples", source=recording.meta.source)
+        imu = require_imu(recording)
         self.check_rate(imu)
         windows = recording_windows(recording, self.window, self.window.length, with_truth=False)
         speed, second = self.predict(windows)

@@ -32,8 +32,7 @@ from numpy.typing import NDArray
 
 from dogdr.calib import CalibrationSettings, calibrate
 from dogdr.data import ImuData, Recording, Track
-from dogdr.errors import DataError
-from dogdr.methods import register
+from dogdr.methods import register, require_imu
 from dogdr.quality import warn_if_saturated
 
 FloatArray = NDArray[np.float64]
@@ -155,10 +154,7 @@ class InsEstimator:
         return self
 
     def estimate(self, recording: Recording) -> Track:
-        imu = recording.imu
-        if imu is None:
-            raise DataError("the recording has no IMU samples", source=recording.meta.source)
-        return ins_track(imu, self.settings)
+        return ins_track(require_imu(recording), self.settings)
 
 
 def ins_track(imu: ImuData, settings: InsSettings) -> Track:

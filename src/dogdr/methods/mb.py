@@ -37,7 +37,7 @@ from dogdr.calib import Calibration, CalibrationSettings, calibrate
 from dogdr.data import ImuData, Recording, Track
 from dogdr.errors import DataError
 from dogdr.heading import HeadingSource, heading_at
-from dogdr.methods import register
+from dogdr.methods import register, require_imu
 from dogdr.quality import warn_if_saturated
 
 logger = logging.getLogger("dogdr")
@@ -171,12 +171,6 @@ def step_track(imu: ImuData, steps: Steps, step_m: FloatArray, psi_rad: FloatArr
     return Track(t_s=times, pos_m=positions, source=f"mb({imu.source})")
 
 
-def _require_imu(recording: Recording) -> ImuData:
-    if recording.imu is None:
-        raise DataError("the recording has no IMU samples", source=recording.meta.source)
-    return recording.imu
-
-
 class MbEstimator:
     """MB-DDR as an estimator: ``fit`` calibrates k, ``estimate`` gives the step track."""
 
@@ -203,7 +197,7 @@ class MbEstimator:
                 raise DataError(
                     "calibrating k needs ground truth", source=recording.meta.source
                 )
-            imu = _require_imu(recording)
+            imu = require_imu(recording)
             _, _, steps = self._prepare(imu)
             lengths.append(_truth_length_in_imu_span(recording))
             sums.append(float(steps.weinberg_d.sum()))
@@ -215,7 +209,7 @@ class MbEstimator:
         return self
 
     def estimate(self, recording: Recording) -> Track:
-        imu = _require_imu(recording)
+        imu = require_imu(recording)
         corrected, calibration, steps = self._prepare(imu)
         if len(steps.peaks) == 0:
             logger.warning(
