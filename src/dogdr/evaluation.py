@@ -51,22 +51,24 @@ class MethodResult:
 
     def rows(self) -> list[dict[str, Any]]:
         """One results.json object per alignment mode, with exactly :data:`RESULT_KEYS`."""
-        return [
-            {
-                "recording": self.recording,
-                "method": self.method,
-                "alignment": mode,
-                "prmse_m": m.prmse_m,
-                "prmse_pct": m.prmse_pct,
-                "ade_m": m.ade_m,
-                "ade_pct": m.ade_pct,
-                "fde_m": m.fde_m,
-                "length_gt_m": m.length_gt_m,
-                "length_est_m": m.length_est_m,
-                "duration_s": m.duration_s,
-            }
-            for mode, m in self.metrics.items()
-        ]
+        return [result_row(self.recording, self.method, m) for m in self.metrics.values()]
+
+
+def result_row(recording: str, method: str, m: TrajectoryMetrics) -> dict[str, Any]:
+    """The results.json object of one recording, method and alignment: :data:`RESULT_KEYS`."""
+    return {
+        "recording": recording,
+        "method": method,
+        "alignment": m.alignment,
+        "prmse_m": m.prmse_m,
+        "prmse_pct": m.prmse_pct,
+        "ade_m": m.ade_m,
+        "ade_pct": m.ade_pct,
+        "fde_m": m.fde_m,
+        "length_gt_m": m.length_gt_m,
+        "length_est_m": m.length_est_m,
+        "duration_s": m.duration_s,
+    }
 
 
 def without_ground_truth(recording: Recording) -> Recording:
@@ -90,11 +92,6 @@ def without_ground_truth(recording: Recording) -> Recording:
 
 
 NEURAL_METHODS = ("dl1", "dl2")
-
-
-def fit_methods(methods: Sequence[str], calibration: Sequence[Recording]) -> list[Estimator]:
-    """Build each named method and fit it on the calibration recordings."""
-    return [create(name).fit(list(calibration)) for name in methods]
 
 
 def build_estimators(

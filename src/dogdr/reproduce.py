@@ -41,10 +41,9 @@ import numpy as np
 from matplotlib.figure import Figure
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-import dogdr
 from dogdr.data import Recording, Track
 from dogdr.errors import DataError
-from dogdr.evaluation import RESULT_KEYS, without_ground_truth
+from dogdr.evaluation import result_row, without_ground_truth
 from dogdr.io._atomic import atomic_write_text
 from dogdr.metrics import Alignment, TrajectoryMetrics, evaluate_track
 from dogdr.paper import PAPER_ADE_M, PAPER_ALIGNMENT, PAPER_PRMSE_M, paper_value
@@ -441,17 +440,11 @@ def _means(outcomes: Sequence[Outcome], method: str, mode: str) -> tuple[float, 
 
 
 def result_rows(run_: Run) -> list[dict[str, Any]]:
-    rows = []
-    for o in run_.outcomes:
-        for mode, m in o.metrics.items():
-            rows.append({"split": o.split, **{
-                "recording": o.recording, "method": o.method, "alignment": mode,
-                "prmse_m": m.prmse_m, "prmse_pct": m.prmse_pct, "ade_m": m.ade_m,
-                "ade_pct": m.ade_pct, "fde_m": m.fde_m, "length_gt_m": m.length_gt_m,
-                "length_est_m": m.length_est_m, "duration_s": m.duration_s,
-            }})
-    assert all(tuple(row)[1:] == RESULT_KEYS for row in rows)
-    return rows
+    return [
+        {"split": o.split, **result_row(o.recording, o.method, m)}
+        for o in run_.outcomes
+        for m in o.metrics.values()
+    ]
 
 
 def paper_table(run_: Run, mode: str) -> list[list[str]]:
@@ -611,7 +604,7 @@ def run_record(run_: Run) -> dict[str, Any]:
         "config": run_.config.to_json(),
         "splits": [asdict(s) for s in run_.splits],
         "seeds": {s.name: s.seed for s in run_.splits},
-        "versions": versions() | {"dogdr": dogdr.__version__},
+        "versions": versions(),
         "timing_s": run_.timing_s,
         "failures": failures(run_),
         "missing_trajectories": run_.missing,
