@@ -27,10 +27,11 @@ from dogdr.methods import Estimator
 from dogdr.methods.dl import DlEstimator
 from dogdr.methods.mb import MbEstimator
 from dogdr.nn.train import TrainConfig
+from dogdr.protocol import DOGMOTION
 from dogdr.sim import simulate_dataset
 
-REAL_TRAIN = [f"traj{i}" for i in (1, 2, 3, 4, 5, 7, 8, 11, 12, 13)]
-REAL_TEST = ["traj6", "traj9", "traj10"]
+REAL_TRAIN = DOGMOTION.training_names(with_extras=True)
+REAL_TEST = DOGMOTION.names(DOGMOTION.test)
 
 
 def run(

@@ -24,9 +24,10 @@ from dogdr.evaluation import pick
 from dogdr.io import load
 from dogdr.methods.dl import train_model
 from dogdr.nn.train import TrainConfig
+from dogdr.protocol import DOGMOTION
 from dogdr.sim import simulate_dataset
 
-REAL_TRAIN = [f"traj{i}" for i in (1, 2, 3, 4, 5, 7, 8, 11, 12, 13)]
+REAL_TRAIN = DOGMOTION.training_names(with_extras=True)
 OUT = Path(__file__).resolve().parents[1] / "src" / "dogdr" / "nn" / "weights"
 
 

@@ -102,6 +102,13 @@ REAL_TRAIN = [f"traj{i}" for i in (1, 2, 3, 4, 5, 7, 8, 11, 12, 13)]  # paper tr
 REAL_TEST = ["traj6", "traj9", "traj10"]
 
 
+def test_protocol_training_names_are_the_paper_training_folders_and_extras() -> None:
+    from dogdr.protocol import DOGMOTION
+
+    assert DOGMOTION.training_names(with_extras=True) == REAL_TRAIN
+    assert DOGMOTION.names(DOGMOTION.test) == REAL_TEST
+
+
 def test_dl1_beats_mb_on_the_real_test_folders(real_dog_dir: Path) -> None:
     """Trained on the paper's training folders (plus traj2, traj5), fast preset, seed 0."""
     import os

@@ -50,6 +50,13 @@ class Protocol:
     mapping: dict[int, str] = field(default_factory=dict)
     extra: tuple[str, ...] = ()
 
+    def training_names(self, *, with_extras: bool = False) -> list[str]:
+        """The training trajectories' recording names (plus the extras), in natural order."""
+        from dogdr.io.ddr import natural_key
+
+        names = self.names(self.train) + (list(self.extra) if with_extras else [])
+        return sorted(names, key=natural_key)
+
     def with_mapping(self, mapping: dict[int, str]) -> Protocol:
         return replace(self, mapping=dict(mapping))
 

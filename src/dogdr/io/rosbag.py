@@ -410,14 +410,15 @@ def _seconds_from(stamp_ns: IntArray, epoch_ns: int) -> FloatArray:
     return np.asarray((stamp_ns - epoch_ns) / NS_PER_S, dtype=np.float64)
 
 
-def _nominal_rate_hz(t_s: FloatArray) -> float | None:
-    """f = 1 / median(Δt), snapped to 100, 200 or 400 Hz when |f − f_std| ≤ 2 % · f_std.
+def _nominal_rate_hz(imu: ImuData) -> float | None:
+    """f = the IMU's rate (1 / median Δt), snapped to 100, 200 or 400 Hz when
+    |f − f_std| ≤ 2 % · f_std.
 
     None for fewer than two samples.
     """
-    if len(t_s) < 2:
+    if imu.n_samples < 2:
         return None
-    rate_hz = float(1.0 / np.median(np.diff(t_s)))
+    rate_hz = imu.rate_hz
     for standard_hz in STANDARD_RATES_HZ:
         if abs(rate_hz - standard_hz) <= RATE_SNAP_TOLERANCE * standard_hz:
             return standard_hz
@@ -534,7 +535,7 @@ def _recording(path: Path, streams: dict[str, _Stream], options: BagOptions) -> 
         name=path.stem if path.is_file() else path.name,
         imu=imu,
         ground_truth=None if truth is None else truth.track,
-        nominal_rate_hz=_nominal_rate_hz(imu.t_s),
+        nominal_rate_hz=_nominal_rate_hz(imu),
         subject=options.subject,
         meta=meta,
     )
