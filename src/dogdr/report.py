@@ -46,6 +46,13 @@ def _label(method: str) -> str:
     return METHOD_LABELS.get(method, method)
 
 
+def markdown_table(rows: Sequence[Sequence[str]]) -> list[str]:
+    """A Markdown table: the first row is the header."""
+    return ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])] + [
+        "| " + " | ".join(row) + " |" for row in rows[1:]
+    ]
+
+
 def results_markdown(results: Sequence[MethodResult], title: str = "Results") -> str:
     """One table per alignment: a row per recording plus the mean, PRMSE and ADE per method."""
     methods = list(dict.fromkeys(result.method for result in results))
@@ -58,7 +65,7 @@ def results_markdown(results: Sequence[MethodResult], title: str = "Results") ->
         header = ["Trajectory"] + [
             f"{_label(m)} {what}" for m in methods for what in ("PRMSE [m]", "ADE [m]")
         ]
-        lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        rows = [header]
         for name in recordings:
             cells = [name]
             for method in methods:
@@ -67,7 +74,7 @@ def results_markdown(results: Sequence[MethodResult], title: str = "Results") ->
                     f"{metrics.prmse_m:.2f} ({metrics.prmse_pct:.0f}%)",
                     f"{metrics.ade_m:.2f} ({metrics.ade_pct:.0f}%)",
                 ]
-            lines.append("| " + " | ".join(cells) + " |")
+            rows.append(cells)
         mean = ["**mean**"]
         for method in methods:
             chosen = [by_key[(name, method)].metrics[mode] for name in recordings]
@@ -75,7 +82,8 @@ def results_markdown(results: Sequence[MethodResult], title: str = "Results") ->
                 f"**{np.mean([m.prmse_m for m in chosen]):.2f}**",
                 f"**{np.mean([m.ade_m for m in chosen]):.2f}**",
             ]
-        lines += ["| " + " | ".join(mean) + " |", ""]
+        rows.append(mean)
+        lines += [*markdown_table(rows), ""]
     lines.append(
         "PRMSE: RMS horizontal position error at the ground-truth epochs; ADE: |l_GT − l_est|;"
         " percentages of the ground-truth path length. Alignment modes: DESIGN.md §4."

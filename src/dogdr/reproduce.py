@@ -48,7 +48,7 @@ from dogdr.io._atomic import atomic_write_text
 from dogdr.metrics import Alignment, TrajectoryMetrics, evaluate_track
 from dogdr.paper import PAPER_ADE_M, PAPER_ALIGNMENT, PAPER_PRMSE_M, paper_value
 from dogdr.protocol import DOGMOTION, Protocol
-from dogdr.report import METHOD_LABELS, save_figure, track_figure
+from dogdr.report import METHOD_LABELS, markdown_table, save_figure, track_figure
 
 logger = logging.getLogger("dogdr")
 Dataset = Literal["dogmotion", "grandtour", "sim"]
@@ -508,12 +508,6 @@ def failures(run_: Run) -> list[str]:
     return lines
 
 
-def _markdown_table(rows: list[list[str]]) -> list[str]:
-    return ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])] + [
-        "| " + " | ".join(row) + " |" for row in rows[1:]
-    ]
-
-
 def _title(run_: Run) -> str:
     names = {"dogmotion": "DogMotion (real dogs)", "grandtour": "GrandTour (legged robot)",
              "sim": "simulated dogs (demo)"}
@@ -527,11 +521,11 @@ def markdown(run_: Run) -> str:
              f"{', '.join(split.train)}; test: {', '.join(split.test)}.", ""]
     for mode in run_.config.alignments:
         lines += [f"## The paper's protocol, alignment `{mode}`", ""]
-        lines += [*_markdown_table(paper_table(run_, mode)), ""]
+        lines += [*markdown_table(paper_table(run_, mode)), ""]
     if len(run_.splits) > 1:
         for mode in run_.config.alignments:
             lines += [f"## Re-splits ({len(run_.splits) - 1} random + the paper's), `{mode}`", ""]
-            lines += [*_markdown_table(resplit_table(run_, mode)), ""]
+            lines += [*markdown_table(resplit_table(run_, mode)), ""]
     problems = failures(run_)
     lines += ["## Failures", ""] + ([f"- {p}" for p in problems] or ["none"]) + [""]
     if run_.missing:
